@@ -1,0 +1,209 @@
+"""Avoidance analysis of a robot at a configuration: ¹M_i, ranks, ellipsoids, assumptions."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from . import nullspace as ns
+from ._validation import check_links
+from .kinematics import Robot
+
+
+class SingularityWarning(UserWarning):
+    """The end-effector Jacobian is singular or close to it: the null space is ill-defined."""
+
+
+@dataclass
+class AvoidanceAnalysis:
+    """Avoidance matrices of every link and their ellipsoids, for one configuration or a batch.
+
+    Shapes below are for one configuration; a batch of B adds a leading axis.
+
+    Attributes:
+        q: (n,) configuration.
+        M: (n, m, n) avoidance matrices ᵅM_1 .. ᵅM_n of this stage (¹M_n = 0).
+        rank: (n,) numerical ranks (one rule: :func:`avoidman.nullspace.rank_tolerance`).
+        singular_values: (n, m), descending, zeros past the rank (the ellipsoid semi-axes).
+        axes: (n, m, m) left singular vectors, proper rotations (ellipsoid directions).
+        kind: (n,) ``"complete"`` | ``"partial"`` | ``"none"``.
+        volume: (n,) V_i = c_r σ_1 ⋯ σ_r (DESIGN §4).
+        tips: (n + 1, 3) base point and link tips.
+        jacobians: (n, m, n) J_1 .. J_n.
+        tolerance: () the rank tolerance used.
+        done: links whose tasks precede this stage (empty for the first analysis).
+    """
+
+    robot: Robot
+    q: np.ndarray
+    M: np.ndarray
+    rank: np.ndarray
+    singular_values: np.ndarray
+    axes: np.ndarray
+    kind: np.ndarray
+    volume: np.ndarray
+    tips: np.ndarray
+    jacobians: np.ndarray
+    projector: np.ndarray
+    tolerance: np.ndarray
+    rtol: float
+    done: tuple[int, ...] = field(default=())
+
+    def __repr__(self) -> str:
+        batch = self.q.shape[:-1]
+        what = f"batch={batch}" if batch else f"rank={self.rank.tolist()}"
+        return f"AvoidanceAnalysis(robot={self.robot.name!r}, {what}, done={self.done})"
+
+    # ------------------------------------------------------------ derived quantities
+    @property
+    def predicted_bands(self) -> np.ndarray:
+        """(n, 2) the rank bands the theorem predicts under either non-singular assumption."""
+        return ns.predicted_rank_bands(self.robot.n, self.robot.m)
+
+    @cached_property
+    def part_non_singular(self) -> np.ndarray:
+        """Whether the part-non-singular assumption holds (bool, per configuration)."""
+        return ns.part_non_singular(self.jacobians, self.rtol)
+
+    @cached_property
+    def all_non_singular(self) -> np.ndarray:
+        """Whether the all-non-singular assumption holds (bool, per configuration)."""
+        return ns.all_non_singular(self.jacobians, self.rtol)
+
+    @cached_property
+    def stoppable(self) -> np.ndarray:
+        """(n,) whether each link tip can be stopped for every EE velocity."""
+        return ns.stoppable(self.jacobians, self.rtol)
+
+    @cached_property
+    def ee_rank(self) -> np.ndarray:
+        """Rank of the EE Jacobian J_n (m when the EE is not singular)."""
+        sigma = ns.singular_values(self.jacobians[..., -1, :, :])
+        return ns.numerical_rank(sigma, self.tolerance)
+
+    @cached_property
+    def near_singular(self) -> np.ndarray:
+        """(n,) links with a non-zero semi-axis below ``NEAR_SINGULAR_RATIO · σ_max(J_n)``."""
+        scale = ns.velocity_scale(self.jacobians)[..., None, None]
+        small = (self.singular_values > 0) & (
+            self.singular_values < ns.NEAR_SINGULAR_RATIO * scale
+        )
+        return np.any(small, axis=-1)
+
+    @property
+    def ee_position(self) -> np.ndarray:
+        return self.tips[..., -1, :]
+
+    def ellipsoid(self, link: int, index: tuple[int, ...] = ()) -> ns.Ellipsoid:
+        """The :class:`~avoidman.nullspace.Ellipsoid` of ``link`` (1-based), centred at 0.
+
+        Args:
+            link: 1-based link number.
+            index: position in the batch, for batched analyses.
+        """
+        (link,) = check_links([link], self.robot.n)
+        rank = int(self.rank[(*index, link - 1)])
+        return ns.Ellipsoid(
+            radii=self.singular_values[(*index, link - 1)][:rank].copy(),
+            rotation=self.axes[(*index, link - 1)].copy(),
+            center=np.zeros(self.robot.m),
+            kind=str(self.kind[(*index, link - 1)]),
+        )
+
+
+def _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol) -> AvoidanceAnalysis:
+    sigma, axes, rank, kind = ns.avoidance_ellipsoids(stage.matrices, tolerance[..., None])
+    return AvoidanceAnalysis(
+        robot=robot,
+        q=q,
+        M=stage.matrices,
+        rank=rank,
+        singular_values=sigma,
+        axes=axes,
+        kind=kind,
+        volume=ns.ellipsoid_measure(sigma, rank),
+        tips=tips,
+        jacobians=jacobians,
+        projector=stage.projector,
+        tolerance=tolerance,
+        rtol=rtol,
+        done=stage.done,
+    )
+
+
+def _kinematics(robot: Robot, q, rtol: float):
+    q = robot.check_q(q)
+    tips, jacobians = robot.kinematics(q)
+    tolerance = ns.tolerance_for(jacobians, rtol)
+    _warn_if_singular(jacobians, tolerance)
+    return q, tips, jacobians, tolerance
+
+
+def _warn_if_singular(jacobians: np.ndarray, tolerance: np.ndarray) -> None:
+    sigma = ns.singular_values(jacobians[..., -1, :, :])
+    smallest, largest = sigma[..., -1], sigma[..., 0]
+    singular = smallest <= tolerance
+    near = ~singular & (smallest < ns.NEAR_SINGULAR_RATIO * largest)
+    if np.any(singular) or np.any(near):
+        total = singular.size
+        warnings.warn(
+            f"end-effector Jacobian singular in {int(singular.sum())} and near-singular "
+            f"(σ_min/σ_max < {ns.NEAR_SINGULAR_RATIO:g}) in {int(near.sum())} of {total} "
+            "configuration(s): the null-space projector is ill-conditioned there",
+            SingularityWarning,
+            stacklevel=3,
+        )
+
+
+def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL) -> AvoidanceAnalysis:
+    """First avoidance analysis of every link at q (or at each configuration of a batch Q).
+
+    .. math::
+
+        {}^1M_i = J_i (I_n - J_n^+ J_n),\\qquad V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
+
+    Args:
+        robot: a loaded :class:`~avoidman.kinematics.Robot`.
+        q: configuration (n,) or batch (B, n).
+        rtol: relative rank tolerance (see :func:`avoidman.nullspace.rank_tolerance`).
+
+    Returns:
+        An :class:`AvoidanceAnalysis`.
+
+    Raises:
+        ValueError: q of the wrong shape or with NaN.
+
+    Warns:
+        SingularityWarning: where the EE Jacobian is singular or near-singular.
+    """
+    q, tips, jacobians, tolerance = _kinematics(robot, q, rtol)
+    stage = ns.first_avoidance_matrices(jacobians, rtol)
+    return _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol)
+
+
+def plural(
+    robot: Robot, q, order: Sequence[int], rtol: float = ns.DEFAULT_RTOL
+) -> list[AvoidanceAnalysis]:
+    """Plural (prioritised) avoidance analyses for tasks on the links in ``order`` (1-based).
+
+    .. math::
+
+        {}^2M_j = J_j L_n (I - {}^1M_i^+ {}^1M_i),\\ \\dots
+
+    Returns:
+        ``len(order) + 1`` analyses: ``stages[0]`` is the first avoidance analysis, ``stages[k]``
+        the (k+1)-th after the tasks on ``order[0..k-1]`` (a link whose task is done has rank 0).
+
+    Raises:
+        ValueError: a link number outside 1..n, or a repeated link.
+    """
+    order = check_links(order, robot.n, "order link")
+    if len(set(order)) != len(order):
+        raise ValueError(f"order must not repeat a link, got {order}")
+    q, tips, jacobians, tolerance = _kinematics(robot, q, rtol)
+    stages = ns.plural_avoidance_matrices(jacobians, order, rtol)
+    return [_from_stage(robot, q, s, tips, jacobians, tolerance, rtol) for s in stages]

@@ -1,0 +1,51 @@
+"""The null-space layer: pure array functions on Jacobian stacks, batched along leading axes."""
+
+from .assumptions import all_non_singular, part_non_singular, predicted_rank_bands
+from .avoidance import (
+    AvoidanceStage,
+    first_avoidance_matrices,
+    next_stage,
+    plural_avoidance_matrices,
+    tolerance_for,
+)
+from .ellipsoid import (
+    Ellipsoid,
+    avoidance_ellipsoids,
+    ellipsoid_kind,
+    ellipsoid_measure,
+    unit_ball_volume,
+)
+from .projector import complement_projector, null_space_projector, pseudo_inverse
+from .rank import DEFAULT_RTOL, NEAR_SINGULAR_RATIO, numerical_rank, rank_tolerance, velocity_scale
+from .realize import Realization, TaskVerdict, realize
+from .stopping import stoppable
+from .svd import left_singular_vectors, singular_values
+
+__all__ = [
+    "DEFAULT_RTOL",
+    "NEAR_SINGULAR_RATIO",
+    "AvoidanceStage",
+    "Ellipsoid",
+    "Realization",
+    "TaskVerdict",
+    "all_non_singular",
+    "avoidance_ellipsoids",
+    "complement_projector",
+    "ellipsoid_kind",
+    "ellipsoid_measure",
+    "first_avoidance_matrices",
+    "left_singular_vectors",
+    "next_stage",
+    "null_space_projector",
+    "numerical_rank",
+    "part_non_singular",
+    "plural_avoidance_matrices",
+    "predicted_rank_bands",
+    "pseudo_inverse",
+    "rank_tolerance",
+    "realize",
+    "singular_values",
+    "stoppable",
+    "tolerance_for",
+    "velocity_scale",
+]

@@ -1,0 +1,99 @@
+"""Avoidance matrices: first (¹M_i = J_i L_n) and plural, prioritised ones (DESIGN §3)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .projector import complement_projector, null_space_projector, pseudo_inverse
+from .rank import DEFAULT_RTOL, rank_tolerance, velocity_scale
+
+
+@dataclass(frozen=True)
+class AvoidanceStage:
+    """The avoidance matrices of every link after the tasks of earlier stages are realized.
+
+    Attributes:
+        matrices: ᵅM_1 .. ᵅM_n, (..., n, m, n).
+        projector: the projector they are built on, ``L_n ∏_β (I − ᵝM⁺ ᵝM)``, (..., n, n).
+        done: links whose tasks came before this stage (1-based).
+    """
+
+    matrices: np.ndarray
+    projector: np.ndarray
+    done: tuple[int, ...]
+
+    def __repr__(self) -> str:
+        return f"AvoidanceStage(shape={self.matrices.shape}, done={self.done})"
+
+
+def tolerance_for(jacobians: np.ndarray, rtol: float = DEFAULT_RTOL) -> np.ndarray:
+    """The rank tolerance of each configuration of a Jacobian stack (..., n, m, n)."""
+    m, n = jacobians.shape[-2:]
+    return rank_tolerance(velocity_scale(jacobians), (m, n), rtol)
+
+
+def first_avoidance_matrices(jacobians: np.ndarray, rtol: float = DEFAULT_RTOL) -> AvoidanceStage:
+    """First avoidance matrices of all links.
+
+    .. math::
+
+        {}^1M_i = J_i L_n = J_i (I_n - J_n^+ J_n),\\qquad i = 1..n
+
+    (¹M_n = 0 up to rounding.)
+
+    Args:
+        jacobians: J_1 .. J_n, (..., n, m, n).
+        rtol: rank tolerance (see :func:`avoidman.nullspace.rank.rank_tolerance`).
+
+    Returns:
+        The first :class:`AvoidanceStage`.
+    """
+    tolerance = tolerance_for(jacobians, rtol)
+    projector = null_space_projector(jacobians[..., -1, :, :], tolerance)
+    return AvoidanceStage(jacobians @ projector[..., None, :, :], projector, ())
+
+
+def next_stage(
+    jacobians: np.ndarray, stage: AvoidanceStage, link: int, rtol: float = DEFAULT_RTOL
+) -> AvoidanceStage:
+    """The stage after a task on ``link`` (1-based) has been realized.
+
+    .. math::
+
+        {}^{\\alpha+1}M_j = J_j\\, P_\\alpha\\,(I - {}^\\alpha M_i^+\\, {}^\\alpha M_i),\\qquad
+        P_{\\alpha+1} = P_\\alpha (I - {}^\\alpha M_i^+ {}^\\alpha M_i)
+
+    For α = 1 this is ²M_j = J_j L_n (I − ¹M_i⁺ ¹M_i). The link just served gets rank 0.
+    """
+    tolerance = tolerance_for(jacobians, rtol)
+    matrix = stage.matrices[..., link - 1, :, :]
+    projector = stage.projector @ complement_projector(matrix, tolerance)
+    return AvoidanceStage(
+        jacobians @ projector[..., None, :, :], projector, (*stage.done, int(link))
+    )
+
+
+def plural_avoidance_matrices(
+    jacobians: np.ndarray, order: Sequence[int], rtol: float = DEFAULT_RTOL
+) -> list[AvoidanceStage]:
+    """All stages for a priority order of links (1-based): ``len(order) + 1`` stages.
+
+    ``stages[0]`` holds ¹M; ``stages[k]`` holds the (k+1)-th matrices after the tasks on
+    ``order[0..k-1]``.
+    """
+    stages = [first_avoidance_matrices(jacobians, rtol)]
+    for link in order:
+        stages.append(next_stage(jacobians, stages[-1], link, rtol))
+    return stages
+
+
+def avoidance_velocity_term(
+    matrix: np.ndarray, delta: np.ndarray, tolerance: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-norm ¹l = ¹M⁺ Δ and the realizable part ¹M ¹M⁺ Δ, batched."""
+    pinv, _ = pseudo_inverse(matrix, tolerance)
+    l_min = np.einsum("...ij,...j->...i", pinv, delta)
+    return l_min, np.einsum("...ij,...j->...i", matrix, l_min)

@@ -1,0 +1,102 @@
+"""Realizing the EE task and prioritised link tasks, with a per-task verdict (DESIGN §3)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .avoidance import avoidance_velocity_term, first_avoidance_matrices, next_stage, tolerance_for
+from .projector import pseudo_inverse
+from .rank import DEFAULT_RTOL
+
+#: A task whose residual is below this fraction of its avoidance velocity is realized fully.
+REALIZED_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class TaskVerdict:
+    """What happened to one link task.
+
+    Attributes:
+        link: the link (1-based).
+        status: ``"full"``, ``"partial"`` or ``"none"`` per configuration (...,).
+        delta: the avoidance velocity Δᵅṙ that was asked, (..., m).
+        realized: its realizable projection ᵅM ᵅM⁺ Δ, (..., m).
+        residual: ``Δ − ᵅM ᵅM⁺ Δ``, (..., m).
+    """
+
+    link: int
+    status: np.ndarray
+    delta: np.ndarray
+    realized: np.ndarray
+    residual: np.ndarray
+
+    def __repr__(self) -> str:
+        return f"TaskVerdict(link={self.link}, status={self.status!r})"
+
+
+@dataclass(frozen=True)
+class Realization:
+    """Joint velocity meeting the EE task and the link tasks in priority order."""
+
+    joint_velocity: np.ndarray
+    verdicts: list[TaskVerdict]
+
+    def __repr__(self) -> str:
+        return f"Realization(verdicts={self.verdicts!r})"
+
+
+def realize(
+    jacobians: np.ndarray,
+    ee_velocity: np.ndarray,
+    link_tasks: Sequence[tuple[int, np.ndarray]] = (),
+    rtol: float = DEFAULT_RTOL,
+) -> Realization:
+    """Joint velocity for an EE velocity plus prioritised link-tip velocities (the judgement flow).
+
+    .. math::
+
+        \\dot q = J_n^+ \\dot r_{nd} + L_n\\,{}^1M^+ \\Delta^1 \\dot r
+                + L_n (I - {}^1M^+ {}^1M)\\,{}^2M^+ \\Delta^2 \\dot r + \\dots,\\qquad
+        \\Delta^\\alpha \\dot r = \\dot r_{\\alpha d} - J_\\alpha \\dot q_{<\\alpha}
+
+    For each task in order: compute its avoidance velocity Δ against what the joint velocity
+    already does, test Δ ∈ R(ᵅM), realize Δ or its projection ᵅM ᵅM⁺ Δ, update the projector,
+    go on. The EE velocity is met exactly whenever rank J_n = m.
+
+    Args:
+        jacobians: J_1 .. J_n, (..., n, m, n).
+        ee_velocity: ṙ_nd, (..., m).
+        link_tasks: ``(link, desired tip velocity (..., m))`` pairs in priority order, 1-based.
+        rtol: rank tolerance.
+
+    Returns:
+        A :class:`Realization` with q̇ (..., n) and one :class:`TaskVerdict` per task.
+    """
+    tolerance = tolerance_for(jacobians, rtol)
+    ee_pinv, _ = pseudo_inverse(jacobians[..., -1, :, :], tolerance)
+    joint_velocity = np.einsum("...ij,...j->...i", ee_pinv, ee_velocity)
+    stage = first_avoidance_matrices(jacobians, rtol)
+    verdicts = []
+    for link, tip_velocity in link_tasks:
+        jacobian = jacobians[..., link - 1, :, :]
+        delta = tip_velocity - np.einsum("...ij,...j->...i", jacobian, joint_velocity)
+        matrix = stage.matrices[..., link - 1, :, :]
+        l_min, realized = avoidance_velocity_term(matrix, delta, tolerance)
+        joint_velocity = joint_velocity + np.einsum("...ij,...j->...i", stage.projector, l_min)
+        residual = delta - realized
+        verdicts.append(
+            TaskVerdict(link, _status(delta, realized, residual), delta, realized, residual)
+        )
+        stage = next_stage(jacobians, stage, link, rtol)
+    return Realization(joint_velocity, verdicts)
+
+
+def _status(delta: np.ndarray, realized: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    size = np.linalg.norm(delta, axis=-1)
+    threshold = REALIZED_RTOL * np.maximum(size, np.finfo(float).tiny)
+    full = np.linalg.norm(residual, axis=-1) <= threshold
+    none = np.linalg.norm(realized, axis=-1) <= threshold
+    return np.where(full, "full", np.where(none, "none", "partial")).astype(object)

@@ -1,0 +1,5 @@
+"""Redundancy parametrization, inverse kinematics, distribution maps and the 1-step GA."""
+
+from .planar_ik import planar_chain_points, planar_ik, two_link_ik, wrap_angle
+
+__all__ = ["planar_chain_points", "planar_ik", "two_link_ik", "wrap_angle"]

@@ -1,0 +1,52 @@
+"""Boundary checks shared by the scene modules: arrays of finite coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def as_finite_array(value: object, name: str) -> np.ndarray:
+    """Convert ``value`` to a float array and check that every entry is finite.
+
+    Args:
+        value: Anything ``numpy.asarray`` turns into a numeric array.
+        name: The argument's name, used in error messages.
+
+    Returns:
+        The value as a float64 array (not copied when it already is one).
+
+    Raises:
+        ValueError: If ``value`` is not numeric or holds NaN or infinity.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{name} must be an array of real numbers, got {type(value).__name__}: {value!r}"
+        ) from exc
+    if not np.all(np.isfinite(arr)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        where = f" at index {bad}" if bad else ""
+        raise ValueError(f"{name} must be finite, got {arr[bad]}{where}")
+    return arr
+
+
+def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:
+    """Convert ``value`` to a float array of points whose last axis has a length in ``dims``.
+
+    Args:
+        value: Points of shape ``(..., d)``.
+        name: The argument's name, used in error messages.
+        dims: The accepted lengths ``d`` of the last axis.
+
+    Returns:
+        The points as a float64 array of shape ``(..., d)``.
+
+    Raises:
+        ValueError: If the shape is wrong or an entry is not finite.
+    """
+    arr = as_finite_array(value, name)
+    if arr.ndim < 1 or arr.shape[-1] not in dims:
+        expected = " or ".join(f"(..., {d})" for d in dims)
+        raise ValueError(f"{name} must have shape {expected}, got {arr.shape}")
+    return arr

@@ -1,0 +1,260 @@
+"""A planar working object: a simple polygon in the xy-plane and its signed distance."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from avoidman.scene._validate import as_finite_array, as_points
+
+# Points are processed in blocks of this many, so that the per-edge temporaries stay in cache.
+_BLOCK = 16384
+
+
+class Polygon:
+    r"""A simple polygon :math:`P \subset \mathbb{R}^2` in the plane z = 0, used as a working object.
+
+    The polygon is given by its vertices :math:`p_0, \dots, p_{k-1}` (either orientation; they
+    are stored counter-clockwise) and has the edges :math:`[p_i, p_{i+1}]` (indices mod k). The
+    signed distance of a point x is
+
+    .. math::
+
+        d(x) = \sigma(x) \min_{i} \min_{t \in [0, 1]} \| x - p_i - t (p_{i+1} - p_i) \|,
+        \qquad \sigma(x) = \begin{cases} -1 & x \in \operatorname{int} P \\
+                                         +1 & \text{otherwise,} \end{cases}
+
+    the Euclidean distance to the boundary, negative inside. Interior membership is decided by
+    the winding number of the boundary around x (non-zero inside). For 3-D points the z
+    coordinate is ignored: the object is the infinite prism :math:`P \times \mathbb{R}`, which is
+    what a planar arm drawn in z = 0 sees.
+
+    Args:
+        vertices: Array of shape ``(k, 2)``, ``k >= 3``, finite, with no repeated consecutive
+            vertex (do not repeat the first vertex at the end), describing a simple polygon
+            (edges meet only at shared vertices) of non-zero area.
+        name: Name of the object, used in collision reports.
+
+    Raises:
+        ValueError: If the vertices have the wrong shape, are not finite, repeat a vertex,
+            enclose zero area or make a self-intersecting boundary.
+        TypeError: If ``name`` is not a string.
+    """
+
+    def __init__(self, vertices: object, name: str = "object") -> None:
+        if not isinstance(name, str):
+            raise TypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
+        v = as_finite_array(vertices, "vertices")
+        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
+            raise ValueError(f"vertices must have shape (k, 2) with k >= 3, got {v.shape}")
+        v = np.array(v, dtype=float)  # private copy
+        edges = np.roll(v, -1, axis=0) - v
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        if np.any(lengths == 0.0):
+            i = int(np.flatnonzero(lengths == 0.0)[0])
+            j = (i + 1) % len(v)
+            raise ValueError(
+                f"vertices {i} and {j} of polygon {name!r} coincide at {v[i].tolist()}; "
+                "consecutive vertices must differ (do not repeat the first vertex at the end)"
+            )
+        area = _shoelace_area(v)
+        scale = float(np.max(np.ptp(v, axis=0)))
+        if abs(area) <= 1e-12 * scale**2:
+            raise ValueError(
+                f"polygon {name!r} has zero area (area {area!r}); its vertices must not be "
+                "collinear"
+            )
+        crossing = _first_self_intersection(v)
+        if crossing is not None:
+            i, j = crossing
+            raise ValueError(
+                f"polygon {name!r} is self-intersecting: edge {i} ({v[i].tolist()} -> "
+                f"{v[(i + 1) % len(v)].tolist()}) meets edge {j} ({v[j].tolist()} -> "
+                f"{v[(j + 1) % len(v)].tolist()}); the polygon must be simple"
+            )
+        if area < 0.0:
+            v = v[::-1].copy()
+            area = -area
+        v.setflags(write=False)
+        self._vertices = v
+        self._name = name
+        self._area = float(area)
+        self._bounds = np.stack([v.min(axis=0), v.max(axis=0)])
+        self._bounds.setflags(write=False)
+        e = np.roll(v, -1, axis=0) - v
+        # Per-edge scalars as Python floats: the inner loop runs over edges, vectorized over points.
+        inv_len2 = 1.0 / np.einsum("ij,ij->i", e, e)
+        self._ax = v[:, 0].tolist()
+        self._ay = v[:, 1].tolist()
+        self._by = np.roll(v[:, 1], -1).tolist()
+        self._ex = e[:, 0].tolist()
+        self._ey = e[:, 1].tolist()
+        self._fx = (e[:, 0] * inv_len2).tolist()
+        self._fy = (e[:, 1] * inv_len2).tolist()
+
+    @property
+    def name(self) -> str:
+        """Name of the object."""
+        return self._name
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """Read-only vertices of shape ``(k, 2)``, counter-clockwise."""
+        return self._vertices
+
+    @property
+    def area(self) -> float:
+        """Enclosed area (positive)."""
+        return self._area
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """Axis-aligned bounding box ``[[x_min, y_min], [x_max, y_max]]``, shape ``(2, 2)``."""
+        return self._bounds
+
+    def signed_distance(self, points: object) -> np.ndarray:
+        r"""Signed Euclidean distance of points to the boundary, negative inside.
+
+        .. math::
+
+            d(x) = \sigma(x) \min_i \operatorname{dist}(x, [p_i, p_{i+1}])
+
+        Args:
+            points: Array of shape ``(..., 2)`` or ``(..., 3)``; a z coordinate is ignored.
+
+        Returns:
+            Array of shape ``(...)``.
+
+        Raises:
+            ValueError: If the points have the wrong shape or are not finite.
+        """
+        pts = as_points(points, "points")
+        return self._signed_distance(pts.reshape(-1, pts.shape[-1])).reshape(pts.shape[:-1])
+
+    def contains(self, points: object) -> np.ndarray:
+        r"""Whether points lie in the closed polygon, i.e. :math:`d(x) \le 0` (layer u_0).
+
+        Args:
+            points: Array of shape ``(..., 2)`` or ``(..., 3)``; a z coordinate is ignored.
+
+        Returns:
+            Boolean array of shape ``(...)``; points on the boundary count as inside.
+
+        Raises:
+            ValueError: If the points have the wrong shape or are not finite.
+        """
+        return self.signed_distance(points) <= 0.0
+
+    def _signed_distance(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of trusted points of shape (p, 2) or (p, 3) -> (p,)."""
+        x = np.ascontiguousarray(points[:, 0])
+        y = np.ascontiguousarray(points[:, 1])
+        d = np.sqrt(self._squared_distance(x, y))
+        (lo_x, lo_y), (hi_x, hi_y) = self._bounds
+        boxed = np.flatnonzero((x >= lo_x) & (x <= hi_x) & (y >= lo_y) & (y <= hi_y))
+        if boxed.size:
+            inside = boxed[self._winding(x[boxed], y[boxed]) != 0]
+            d[inside] = -d[inside]
+        return d
+
+    def _squared_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Squared distance of points (x, y) to the boundary: min over edges, clamped projection."""
+        out = np.empty_like(x)
+        n = len(x)
+        size = min(_BLOCK, n)
+        dx, dy, t, u = (np.empty(size) for _ in range(4))
+        for s in range(0, n, _BLOCK):
+            xs, ys = x[s : s + _BLOCK], y[s : s + _BLOCK]
+            m = len(xs)
+            if m < size:
+                dx, dy, t, u = dx[:m], dy[:m], t[:m], u[:m]
+            best = out[s : s + m]
+            best.fill(np.inf)
+            for ax, ay, ex, ey, fx, fy in zip(
+                self._ax, self._ay, self._ex, self._ey, self._fx, self._fy, strict=True
+            ):
+                np.subtract(xs, ax, out=dx)
+                np.subtract(ys, ay, out=dy)
+                np.multiply(dx, fx, out=t)
+                np.multiply(dy, fy, out=u)
+                t += u
+                np.clip(t, 0.0, 1.0, out=t)
+                np.multiply(t, ex, out=u)
+                dx -= u
+                np.multiply(t, ey, out=u)
+                dy -= u
+                np.multiply(dx, dx, out=dx)
+                np.multiply(dy, dy, out=dy)
+                dx += dy
+                np.minimum(best, dx, out=best)
+        return out
+
+    def _winding(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Winding number of the boundary around points (x, y) (Sunday's edge-crossing rule)."""
+        w = np.zeros(len(x), dtype=np.int64)
+        for s in range(0, len(x), _BLOCK):
+            xs, ys, ws = x[s : s + _BLOCK], y[s : s + _BLOCK], w[s : s + _BLOCK]
+            for ax, ay, by, ex, ey in zip(
+                self._ax, self._ay, self._by, self._ex, self._ey, strict=True
+            ):
+                # cross(e, x - a) > 0: the point is left of the edge a -> b.
+                left = ex * (ys - ay) - ey * (xs - ax)
+                if ay <= by:  # only an upward crossing is possible
+                    ws += (ay <= ys) & (ys < by) & (left > 0.0)
+                else:  # only a downward crossing is possible
+                    ws -= (by <= ys) & (ys < ay) & (left < 0.0)
+        return w
+
+    def __repr__(self) -> str:
+        (x0, y0), (x1, y1) = self._bounds
+        return (
+            f"Polygon(name={self._name!r}, k={len(self._vertices)}, area={self._area:.6g}, "
+            f"bounds=[[{x0:.6g}, {y0:.6g}], [{x1:.6g}, {y1:.6g}]])"
+        )
+
+
+def _shoelace_area(v: np.ndarray) -> float:
+    """Signed area of a closed polygon (positive when counter-clockwise)."""
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _first_self_intersection(v: np.ndarray) -> tuple[int, int] | None:
+    """First pair (i, j), i < j, of edges that meet other than at a shared vertex, or None."""
+    k = len(v)
+    a = v
+    b = np.roll(v, -1, axis=0)
+    e = b - a
+    # Adjacent edges i, i + 1 share the vertex b_i; they overlap only when folding straight back.
+    e_next = np.roll(e, -1, axis=0)
+    cross = e[:, 0] * e_next[:, 1] - e[:, 1] * e_next[:, 0]
+    dot = np.einsum("ij,ij->i", e, e_next)
+    folded = np.flatnonzero((cross == 0.0) & (dot < 0.0))
+    pairs = [(int(i), int((i + 1) % k)) for i in folded]
+    # Non-adjacent edges must not meet at all.
+    i, j = np.triu_indices(k, k=2)
+    keep = ~((i == 0) & (j == k - 1))
+    i, j = i[keep], j[keep]
+    if i.size:
+
+        def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+            return np.sign(
+                (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+            )
+
+        def on_segment(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+            """r lies in the bounding box of [p, q] (r is known to be collinear with it)."""
+            lo, hi = np.minimum(p, q), np.maximum(p, q)
+            return np.all((r >= lo) & (r <= hi), axis=1)
+
+        ai, bi, aj, bj = a[i], b[i], a[j], b[j]
+        o1, o2 = orient(ai, bi, aj), orient(ai, bi, bj)
+        o3, o4 = orient(aj, bj, ai), orient(aj, bj, bi)
+        meet = (o1 * o2 < 0) & (o3 * o4 < 0)
+        meet |= (o1 == 0) & on_segment(ai, bi, aj)
+        meet |= (o2 == 0) & on_segment(ai, bi, bj)
+        meet |= (o3 == 0) & on_segment(aj, bj, ai)
+        meet |= (o4 == 0) & on_segment(aj, bj, bi)
+        pairs += [(int(p), int(q)) for p, q in zip(i[meet], j[meet], strict=True)]
+    if not pairs:
+        return None
+    return min((min(p), max(p)) for p in pairs)

@@ -1,0 +1,348 @@
+"""A scene of working objects: signed distance, the potential U of an arm shape and collisions."""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from avoidman.scene._validate import as_points
+from avoidman.scene.link_points import _points_along_links
+from avoidman.scene.polygon import Polygon
+from avoidman.scene.shapes import Box, Mesh, Sphere
+from avoidman.scene.shells import PotentialShells
+
+WorkingObject = Polygon | Box | Sphere | Mesh
+"""Any working object a scene can hold."""
+
+DEFAULT_THICKNESS = 0.1
+"""Shell thickness in metres used when a scene is built without shells (a tenth of a 1 m link)."""
+
+_OBJECT_TYPES = (Polygon, Box, Sphere, Mesh)
+
+
+@dataclass(frozen=True)
+class Collision:
+    """One sample point of an arm that lies inside a working object (layer u_0).
+
+    Attributes:
+        link: Link number i, 1-based as in the equations.
+        point_index: Index j of the point along the link, 0 at the link's start joint and
+            ``points_per_link - 1`` at its tip.
+        position: Coordinates of the point :math:`s_{ij}`.
+        object_name: Name of the object the point is in.
+        depth: Penetration depth :math:`-d(s_{ij}) \\ge 0`, the distance to the object's surface.
+    """
+
+    link: int
+    point_index: int
+    position: tuple[float, ...]
+    object_name: str
+    depth: float
+
+    def __repr__(self) -> str:
+        pos = ", ".join(f"{x:.6g}" for x in self.position)
+        return (
+            f"Collision(link={self.link}, point_index={self.point_index}, position=({pos}), "
+            f"object_name={self.object_name!r}, depth={self.depth:.6g})"
+        )
+
+
+class Scene:
+    r"""Working objects around an arm and the potential of the arm's shape (DESIGN §4).
+
+    The signed distance of a point to the scene is the minimum over its objects,
+    :math:`d(x) = \min_o d_o(x)`. For an arm shape with sample points :math:`s_{ij}`
+    (``points_along_links(tips, points_per_link)``) the potential is
+
+    .. math::
+
+        U = \sum_{i=1}^{n} \sum_{j} a\big(d(s_{ij})\big),
+
+    with :math:`a` the layer value of the potential shells, and the shape collides when some
+    :math:`d(s_{ij}) \le 0` (a point in :math:`u_0`).
+
+    Args:
+        objects: One working object or a non-empty sequence of them (``Polygon``, ``Box``,
+            ``Sphere``, ``Mesh``). Polygons ignore the z coordinate.
+        shells: The potential shells; ``None`` gives
+            ``PotentialShells(DEFAULT_THICKNESS)`` (0.1 m, the published values).
+        points_per_link: Number of sample points per link, joints included, >= 2.
+
+    Raises:
+        TypeError: If an object is not a working object or ``shells`` is not a
+            ``PotentialShells``.
+        ValueError: If there is no object or ``points_per_link`` is not an integer >= 2.
+    """
+
+    def __init__(
+        self,
+        objects: WorkingObject | Iterable[WorkingObject],
+        shells: PotentialShells | None = None,
+        points_per_link: int = 10,
+    ) -> None:
+        if isinstance(objects, _OBJECT_TYPES):
+            objs: tuple[WorkingObject, ...] = (objects,)
+        else:
+            try:
+                objs = tuple(objects)
+            except TypeError as exc:
+                raise TypeError(
+                    "objects must be a working object (Polygon, Box, Sphere, Mesh) or a sequence "
+                    f"of them, got {type(objects).__name__}"
+                ) from exc
+        if not objs:
+            raise ValueError("objects must hold at least one working object, got none")
+        for i, obj in enumerate(objs):
+            if not isinstance(obj, _OBJECT_TYPES):
+                raise TypeError(
+                    f"objects[{i}] must be a Polygon, Box, Sphere or Mesh, got "
+                    f"{type(obj).__name__}: {obj!r}"
+                )
+        if shells is None:
+            shells = PotentialShells(DEFAULT_THICKNESS)
+        elif not isinstance(shells, PotentialShells):
+            raise TypeError(
+                f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
+            )
+        if (
+            isinstance(points_per_link, bool)
+            or not isinstance(points_per_link, numbers.Integral)
+            or int(points_per_link) < 2
+        ):
+            raise ValueError(f"points_per_link must be an integer >= 2, got {points_per_link!r}")
+        self._objects = objs
+        self._shells = shells
+        self._points_per_link = int(points_per_link)
+        self._t = np.linspace(0.0, 1.0, self._points_per_link)[:, None]
+        self._planar = all(isinstance(o, Polygon) for o in objs)
+
+    @property
+    def objects(self) -> tuple[WorkingObject, ...]:
+        """The working objects."""
+        return self._objects
+
+    @property
+    def shells(self) -> PotentialShells:
+        """The potential shells."""
+        return self._shells
+
+    @property
+    def points_per_link(self) -> int:
+        """Number of sample points per link, joints included."""
+        return self._points_per_link
+
+    @property
+    def planar(self) -> bool:
+        """True when every object is a Polygon (a scene for a planar arm in z = 0)."""
+        return self._planar
+
+    # -- boundary -------------------------------------------------------------------------------
+
+    def _dims(self) -> tuple[int, ...]:
+        return (2, 3) if self._planar else (3,)
+
+    def _tips(self, tips: object, batched: bool = True) -> np.ndarray:
+        r = as_points(tips, "tips", dims=self._dims())
+        d = r.shape[-1]
+        if batched:
+            if r.ndim < 2 or r.shape[-2] < 2:
+                raise ValueError(
+                    f"tips must have shape (..., n + 1, {d}) with n >= 1 links, got {r.shape}"
+                )
+        elif r.ndim != 2 or r.shape[0] < 2:
+            raise ValueError(
+                f"tips must have shape (n + 1, {d}) with n >= 1 links (one configuration), "
+                f"got {r.shape}"
+            )
+        return r
+
+    # -- public ---------------------------------------------------------------------------------
+
+    def signed_distance(self, points: object) -> np.ndarray:
+        r"""Signed distance to the scene, :math:`d(x) = \min_o d_o(x)`, negative inside an object.
+
+        Args:
+            points: Array of shape ``(..., 3)`` (``(..., 2)`` is accepted for a planar scene).
+
+        Returns:
+            Array of shape ``(...)``.
+
+        Raises:
+            ValueError: If the points have the wrong shape or are not finite.
+        """
+        pts = as_points(points, "points", dims=self._dims())
+        flat = pts.reshape(-1, pts.shape[-1])
+        d = np.full(len(flat), np.inf)
+        for obj in self._objects:
+            np.minimum(d, obj._signed_distance(flat), out=d)
+        return d.reshape(pts.shape[:-1])
+
+    def points(self, tips: object) -> np.ndarray:
+        """The sample points :math:`s_{ij}` of arm shapes, ``points_along_links(tips, N)``.
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+
+        Returns:
+            Array of shape ``(..., n, N, 3)`` with N = ``points_per_link``.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        return _points_along_links(self._tips(tips), self._points_per_link)
+
+    def point_distances(self, tips: object) -> np.ndarray:
+        r"""Signed distances :math:`d(s_{ij})` of the sample points of arm shapes.
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+
+        Returns:
+            Array of shape ``(..., n, N)`` with N = ``points_per_link``.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        pts = self.points(tips)
+        return self.signed_distance(pts)
+
+    def potential(self, tips: object) -> np.ndarray:
+        r"""Potential :math:`U = \sum_{ij} a(d(s_{ij}))` of arm shapes.
+
+        .. math::
+
+            U = \sum_{i=1}^{n} \sum_{j=0}^{N-1} a\big(d(s_{ij})\big) \le 0
+
+        Only links whose bounding box comes within the outer shell radius of an object's
+        bounding box are sampled; every other point has :math:`a = 0` exactly.
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+
+        Returns:
+            Array of shape ``(...)``, one potential per configuration.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        r = self._tips(tips)
+        reach = self._shells.outer_radius
+        cfg, a, b = self._near_links(r, reach)
+        flat_count = int(np.prod(r.shape[:-2], dtype=np.int64))
+        if cfg.size == 0:
+            return np.zeros(r.shape[:-2])
+        d = self._culled_distance(self._sample(a, b), reach)
+        per_link = self._shells._value(d).reshape(len(cfg), self._points_per_link).sum(axis=1)
+        u = np.bincount(cfg, weights=per_link, minlength=flat_count)
+        return u.reshape(r.shape[:-2])
+
+    def in_collision(self, tips: object) -> np.ndarray:
+        r"""Whether arm shapes collide: some sample point has :math:`d(s_{ij}) \le 0`.
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+
+        Returns:
+            Boolean array of shape ``(...)``.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        r = self._tips(tips)
+        cfg, a, b = self._near_links(r, 0.0)
+        flat_count = int(np.prod(r.shape[:-2], dtype=np.int64))
+        out = np.zeros(flat_count, dtype=bool)
+        if cfg.size:
+            d = self._culled_distance(self._sample(a, b), 0.0)
+            hit = np.any(d.reshape(len(cfg), self._points_per_link) <= 0.0, axis=1)
+            out[cfg[hit]] = True
+        return out.reshape(r.shape[:-2])
+
+    def collisions(self, tips: object) -> list[Collision]:
+        """The sample points of one arm shape that lie inside an object, one record per object.
+
+        A joint between links i and i + 1 is a point of both links, so it is reported for both.
+        A point inside several overlapping objects gives one record per object.
+
+        Args:
+            tips: Array of shape ``(n + 1, 3)`` for one configuration.
+
+        Returns:
+            Collisions sorted by link, point index and object order; empty when collision-free.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        r = self._tips(tips, batched=False)
+        pts = _points_along_links(r, self._points_per_link)  # (n, N, d)
+        flat = pts.reshape(-1, pts.shape[-1])
+        records: list[tuple[int, int, int, Collision]] = []
+        for k, obj in enumerate(self._objects):
+            d = obj._signed_distance(flat).reshape(pts.shape[:2])
+            for i, j in zip(*np.nonzero(d <= 0.0), strict=True):
+                rec = Collision(
+                    link=int(i) + 1,
+                    point_index=int(j),
+                    position=tuple(float(x) for x in pts[i, j]),
+                    object_name=obj.name,
+                    depth=float(-d[i, j]),
+                )
+                records.append((int(i), int(j), k, rec))
+        records.sort(key=lambda item: item[:3])
+        return [item[3] for item in records]
+
+    # -- inner ----------------------------------------------------------------------------------
+
+    def _margin(self, reach: float) -> float:
+        # Widen the bounding-box cull a little so that rounding never drops a point at d == reach.
+        return reach * (1.0 + 1e-9) + 1e-12
+
+    def _near_links(
+        self, r: np.ndarray, reach: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Links whose bounding box meets an object's bounding box widened by ``reach``.
+
+        Returns the flat configuration index of each such link and its start and end points.
+        """
+        dim = r.shape[-1]
+        flat = r.reshape(-1, r.shape[-2], dim)
+        start, end = flat[:, :-1], flat[:, 1:]
+        lo_seg, hi_seg = np.minimum(start, end), np.maximum(start, end)
+        margin = self._margin(reach)
+        near = np.zeros(start.shape[:2], dtype=bool)
+        for obj in self._objects:
+            lo, hi = obj.bounds
+            k = lo.size
+            near |= np.all(hi_seg[..., :k] >= lo - margin, axis=-1) & np.all(
+                lo_seg[..., :k] <= hi + margin, axis=-1
+            )
+        cfg, link = np.nonzero(near)
+        return cfg, start[cfg, link], end[cfg, link]
+
+    def _sample(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Sample points of links [a, b] (m, d) -> (m * N, d), as in points_along_links."""
+        pts = (1.0 - self._t) * a[:, None, :] + self._t * b[:, None, :]
+        return pts.reshape(-1, a.shape[-1])
+
+    def _culled_distance(self, points: np.ndarray, reach: float) -> np.ndarray:
+        """Scene signed distance of points (p, d), exact where d <= reach, else possibly +inf."""
+        margin = self._margin(reach)
+        d = np.full(len(points), np.inf)
+        for obj in self._objects:
+            lo, hi = obj.bounds
+            k = lo.size
+            sub = points[:, :k]
+            idx = np.flatnonzero(np.all((sub >= lo - margin) & (sub <= hi + margin), axis=1))
+            if idx.size:
+                d[idx] = np.minimum(d[idx], obj._signed_distance(points[idx]))
+        return d
+
+    def __repr__(self) -> str:
+        objs = ", ".join(repr(o) for o in self._objects)
+        return (
+            f"Scene(objects=[{objs}], shells={self._shells!r}, "
+            f"points_per_link={self._points_per_link}, planar={self._planar})"
+        )

@@ -1,0 +1,161 @@
+"""Potential shells around a working object: the layer values a(s) of the potential U (DESIGN §4)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from avoidman.scene._validate import as_finite_array
+
+PUBLISHED_VALUES: tuple[float, ...] = (-40000.0, -3000.0, -25.0, -5.0)
+"""The published layer values: v_0 = -40000 inside the object, then -3000, -25, -5 for 3 shells."""
+
+
+class PotentialShells:
+    r"""Layers :math:`u_0, \dots, u_K` around a working object and their potential values.
+
+    With d the signed distance of a point to the object (negative inside) and :math:`\Delta h`
+    the shell thickness, the layers are
+
+    .. math::
+
+        u_0 = \{ d \le 0 \}, \qquad
+        u_k = \{ (k - 1) \Delta h < d \le k \Delta h \}, \quad k = 1, \dots, K,
+
+    and the value of a point is
+
+    .. math::
+
+        a(d) = \begin{cases} v_k & d \in u_k \\ 0 & d > K \Delta h, \end{cases}
+        \qquad v_0 < v_1 < \dots < v_K < 0.
+
+    A point in :math:`u_0` is a collision. The potential of an arm shape is
+    :math:`U = \sum_{ij} a(s_{ij})` over the points :math:`s_{ij}` along its links.
+
+    Args:
+        thickness: Shell thickness :math:`\Delta h` in metres (SI; the caller converts
+            units), finite and positive.
+        values: The layer values :math:`(v_0, \dots, v_K)`, ``K + 1 >= 1`` finite numbers,
+            strictly increasing and all negative. The default is the published
+            (-40000, -3000, -25, -5): a collision layer and three shells.
+
+    Raises:
+        ValueError: If the thickness is not a finite positive number, or the values are empty,
+            not finite, not strictly increasing or not all negative.
+    """
+
+    def __init__(
+        self, thickness: float, values: tuple[float, ...] | list[float] = PUBLISHED_VALUES
+    ) -> None:
+        if isinstance(thickness, bool) or not isinstance(thickness, (int, float, np.number)):
+            raise ValueError(f"thickness must be a positive number of metres, got {thickness!r}")
+        if not math.isfinite(float(thickness)) or float(thickness) <= 0.0:
+            raise ValueError(
+                f"thickness must be a finite positive number of metres, got {thickness!r}"
+            )
+        v = as_finite_array(values, "values")
+        if v.ndim != 1 or v.size < 1:
+            raise ValueError(
+                f"values must be a sequence (v_0, ..., v_K) of at least one number, got shape "
+                f"{v.shape}"
+            )
+        steps = np.diff(v)
+        if np.any(steps <= 0.0):
+            k = int(np.flatnonzero(steps <= 0.0)[0])
+            raise ValueError(
+                f"values must be strictly increasing (v_0 < v_1 < ... < v_K), got v_{k} = "
+                f"{v[k]!r} >= v_{k + 1} = {v[k + 1]!r} in {v.tolist()}"
+            )
+        if v[-1] >= 0.0:
+            raise ValueError(
+                f"values must all be negative, got v_{v.size - 1} = {v[-1]!r} in {v.tolist()}"
+            )
+        self._thickness = float(thickness)
+        self._values = v.copy()
+        self._values.setflags(write=False)
+        k = v.size - 1
+        self._boundaries = np.arange(k + 1) * self._thickness
+        self._boundaries.setflags(write=False)
+        # a(d) = _table[number of boundaries strictly below d]; past the last boundary, 0.
+        self._table = np.append(self._values, 0.0)
+
+    @property
+    def thickness(self) -> float:
+        r"""Shell thickness :math:`\Delta h` in metres."""
+        return self._thickness
+
+    @property
+    def values(self) -> np.ndarray:
+        r"""Layer values :math:`(v_0, \dots, v_K)`, read-only."""
+        return self._values
+
+    @property
+    def n_shells(self) -> int:
+        """Number K of shells outside the object."""
+        return self._values.size - 1
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        r"""Outer boundaries :math:`(0, \Delta h, \dots, K \Delta h)` of the layers, read-only."""
+        return self._boundaries
+
+    @property
+    def outer_radius(self) -> float:
+        r"""Reach :math:`K \Delta h` of the outermost shell beyond the surface."""
+        return float(self._boundaries[-1])
+
+    @property
+    def collision_value(self) -> float:
+        """The value v_0 of the collision layer u_0."""
+        return float(self._values[0])
+
+    def value(self, signed_distance: object) -> np.ndarray:
+        r"""Layer value :math:`a(d)` of signed distances d (any shape; +inf gives 0).
+
+        Args:
+            signed_distance: Array of signed distances in metres, negative inside the object.
+
+        Returns:
+            Array of the same shape (a NumPy scalar for a scalar).
+
+        Raises:
+            ValueError: If a distance is NaN or not a number.
+        """
+        return self._value(_as_distances(signed_distance))
+
+    def _value(self, d: np.ndarray) -> np.ndarray:
+        """a(d) for trusted distances."""
+        return self._table[np.searchsorted(self._boundaries, d, side="left")]
+
+    def layer(self, signed_distance: object) -> np.ndarray:
+        """Index k of the layer u_k containing each distance, or K + 1 beyond the outer radius.
+
+        Args:
+            signed_distance: Array of signed distances in metres.
+
+        Returns:
+            Integer array of the same shape.
+
+        Raises:
+            ValueError: If a distance is NaN or not a number.
+        """
+        return np.searchsorted(self._boundaries, _as_distances(signed_distance), side="left")
+
+    def __repr__(self) -> str:
+        vals = ", ".join(f"{x:g}" for x in self._values)
+        return (
+            f"PotentialShells(thickness={self._thickness:g}, values=({vals}), "
+            f"outer_radius={self.outer_radius:g})"
+        )
+
+
+def _as_distances(value: object) -> np.ndarray:
+    """Signed distances as a float array, rejecting NaN (+-inf are allowed)."""
+    try:
+        d = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"signed_distance must be an array of real numbers, got {value!r}") from exc
+    if np.any(np.isnan(d)):
+        raise ValueError(f"signed_distance must not be NaN, got {d!r}")
+    return d
