@@ -89,9 +89,7 @@ class AvoidanceAnalysis:
     def near_singular(self) -> np.ndarray:
         """(n,) links with a non-zero semi-axis below ``NEAR_SINGULAR_RATIO · σ_max(J_n)``."""
         scale = ns.velocity_scale(self.jacobians)[..., None, None]
-        small = (self.singular_values > 0) & (
-            self.singular_values < ns.NEAR_SINGULAR_RATIO * scale
-        )
+        small = (self.singular_values > 0) & (self.singular_values < ns.NEAR_SINGULAR_RATIO * scale)
         return np.any(small, axis=-1)
 
     @property
@@ -136,6 +134,7 @@ def _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol) -> AvoidanceA
 
 
 def _kinematics(robot: Robot, q, rtol: float):
+    robot.require_redundant()
     q = robot.check_q(q)
     tips, jacobians = robot.kinematics(q)
     tolerance = ns.tolerance_for(jacobians, rtol)

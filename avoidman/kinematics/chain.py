@@ -173,7 +173,5 @@ class SerialChain:
 def _axis_rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rotation matrices about a fixed unit ``axis`` by ``angle`` (batched), by Rodrigues."""
     cos, sin = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
-    skew = np.array(
-        [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
-    )
+    skew = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     return np.eye(3) + sin * skew + (1.0 - cos) * (skew @ skew)

@@ -144,7 +144,10 @@ def _load_geometry(model, source, package_dirs, is_xml):
         if is_xml:
             return tuple(pin.buildGeomFromUrdfString(model, source, kind) for kind in kinds)
         dirs = list(package_dirs) if package_dirs else [os.fspath(Path(source).parent)]
-        return tuple(pin.buildGeomFromUrdf(model, os.fspath(source), kind, package_dirs=dirs) for kind in kinds)
+        return tuple(
+            pin.buildGeomFromUrdf(model, os.fspath(source), kind, package_dirs=dirs)
+            for kind in kinds
+        )
     except (RuntimeError, ValueError, OSError):
         return None
 

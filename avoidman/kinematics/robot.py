@@ -48,11 +48,6 @@ class Robot:
         self.m = int(self.task_rows.size)
         self.chain = SerialChain.from_model(model, tips)
         self.n = self.chain.n
-        if self.m >= self.n:
-            raise ValueError(
-                f"{name}: the task {task!r} has m = {self.m} rows but the chain has only "
-                f"n = {self.n} joints; avoidance needs a redundant arm (m < n)"
-            )
         self.model = model
         self.ee_frame = ee_frame
         self.tip_frames = list(tip_frames)
@@ -61,7 +56,9 @@ class Robot:
         self.collision_model = collision_model
         for i, (parent, offset) in enumerate(tips, start=1):
             placement = pin.SE3(np.eye(3), np.asarray(offset, dtype=float))
-            model.addFrame(pin.Frame(f"avoidman_tip_{i}", parent, placement, pin.FrameType.OP_FRAME))
+            model.addFrame(
+                pin.Frame(f"avoidman_tip_{i}", parent, placement, pin.FrameType.OP_FRAME)
+            )
         self._pin_q_index = np.array([model.joints[k].idx_q for k in range(1, self.n + 1)])
         self.lower, self.upper = self._position_limits()
         self.velocity_limit = np.array(
@@ -79,6 +76,19 @@ class Robot:
             if np.isfinite(low) and np.isfinite(high) and low < high:
                 lower[k], upper[k] = low, high
         return lower, upper
+
+    @property
+    def redundancy(self) -> int:
+        """n − m, the dimension of the EE task's null space (when J_n has full rank)."""
+        return self.n - self.m
+
+    def require_redundant(self) -> None:
+        """Raise ``ValueError`` unless the arm is redundant for its task (m < n)."""
+        if self.m >= self.n:
+            raise ValueError(
+                f"{self.name}: the task {self.task!r} has m = {self.m} rows but the chain has "
+                f"only n = {self.n} joints; avoidance needs a redundant arm (m < n)"
+            )
 
     def __repr__(self) -> str:
         return (

@@ -15,11 +15,16 @@ from .ellipsoid import (
     ellipsoid_measure,
     unit_ball_volume,
 )
-from .projector import complement_projector, null_space_projector, pseudo_inverse
+from .projector import (
+    complement_projector,
+    null_space_projector,
+    pseudo_inverse,
+    range_projector,
+)
 from .rank import DEFAULT_RTOL, NEAR_SINGULAR_RATIO, numerical_rank, rank_tolerance, velocity_scale
 from .realize import Realization, TaskVerdict, realize
 from .stopping import stoppable
-from .svd import left_singular_vectors, singular_values
+from .svd import compact_svd, left_singular_vectors, singular_values
 
 __all__ = [
     "DEFAULT_RTOL",
@@ -30,6 +35,7 @@ __all__ = [
     "TaskVerdict",
     "all_non_singular",
     "avoidance_ellipsoids",
+    "compact_svd",
     "complement_projector",
     "ellipsoid_kind",
     "ellipsoid_measure",
@@ -42,10 +48,12 @@ __all__ = [
     "plural_avoidance_matrices",
     "predicted_rank_bands",
     "pseudo_inverse",
+    "range_projector",
     "rank_tolerance",
     "realize",
     "singular_values",
     "stoppable",
     "tolerance_for",
+    "unit_ball_volume",
     "velocity_scale",
 ]

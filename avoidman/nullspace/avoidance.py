@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .projector import complement_projector, null_space_projector, pseudo_inverse
+from .projector import complement_projector, null_space_projector, pseudo_inverse, range_projector
 from .rank import DEFAULT_RTOL, rank_tolerance, velocity_scale
 
 
@@ -93,7 +93,8 @@ def plural_avoidance_matrices(
 def avoidance_velocity_term(
     matrix: np.ndarray, delta: np.ndarray, tolerance: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-norm ¹l = ¹M⁺ Δ and the realizable part ¹M ¹M⁺ Δ, batched."""
+    """Minimum-norm ¹l = ¹M⁺ Δ and the realizable part ¹M ¹M⁺ Δ (= Σ u_j u_jᵀ Δ), batched."""
     pinv, _ = pseudo_inverse(matrix, tolerance)
     l_min = np.einsum("...ij,...j->...i", pinv, delta)
-    return l_min, np.einsum("...ij,...j->...i", matrix, l_min)
+    realized = np.einsum("...ij,...j->...i", range_projector(matrix, tolerance), delta)
+    return l_min, realized

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .svd import left_singular_vectors
+from .svd import compact_svd
+
+
+def _kept(sigma: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
+    return sigma > np.asarray(tolerance)[..., None]
 
 
 def pseudo_inverse(matrices: np.ndarray, tolerance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -12,10 +16,7 @@ def pseudo_inverse(matrices: np.ndarray, tolerance: np.ndarray) -> tuple[np.ndar
 
     .. math::
 
-        A^+ = A^\\top U \\,\\mathrm{diag}(w)\\, U^\\top,\\qquad
-        w_j = \\begin{cases} 1/\\sigma_j^2 & \\sigma_j > \\tau \\\\ 0 & \\text{otherwise}\\end{cases}
-
-    which equals ``V diag(1/σ) Uᵀ`` over the singular values above the tolerance τ.
+        A^+ = \\sum_{\\sigma_j > \\tau} \\frac{1}{\\sigma_j}\\, v_j u_j^\\top
 
     Args:
         matrices: (..., m, k) with m ≤ k.
@@ -24,18 +25,24 @@ def pseudo_inverse(matrices: np.ndarray, tolerance: np.ndarray) -> tuple[np.ndar
     Returns:
         ``(pinv, rank)``: (..., k, m) and (...,) ints.
     """
-    sigma, u = left_singular_vectors(matrices)
-    keep = sigma > np.asarray(tolerance)[..., None]
-    weights = np.divide(1.0, sigma**2, out=np.zeros_like(sigma), where=keep)
-    inner = (u * weights[..., None, :]) @ np.swapaxes(u, -1, -2)
-    return np.swapaxes(matrices, -1, -2) @ inner, keep.sum(axis=-1)
+    u, sigma, v = compact_svd(matrices)
+    keep = _kept(sigma, tolerance)
+    weights = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=keep)
+    return (v * weights[..., None, :]) @ np.swapaxes(u, -1, -2), keep.sum(axis=-1)
+
+
+def range_projector(matrices: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
+    """``A A⁺ = Σ_{σ_j > τ} u_j u_jᵀ``: the orthogonal projector onto the range R(A), (..., m, m)."""
+    u, sigma, _ = compact_svd(matrices)
+    keep = _kept(sigma, tolerance)
+    return (u * keep[..., None, :]) @ np.swapaxes(u, -1, -2)
 
 
 def complement_projector(matrices: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
-    """``I − A⁺A``: the orthogonal projector onto the null space of A, batched (..., k, k)."""
-    pinv, _ = pseudo_inverse(matrices, tolerance)
-    size = matrices.shape[-1]
-    return np.eye(size) - pinv @ matrices
+    """``I − A⁺A = I − Σ_{σ_j > τ} v_j v_jᵀ``: the projector onto the null space of A, (..., k, k)."""
+    _, sigma, v = compact_svd(matrices)
+    keep = _kept(sigma, tolerance)
+    return np.eye(matrices.shape[-1]) - (v * keep[..., None, :]) @ np.swapaxes(v, -1, -2)
 
 
 def null_space_projector(ee_jacobian: np.ndarray, tolerance: np.ndarray) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .avoidance import first_avoidance_matrices, tolerance_for
-from .projector import pseudo_inverse
+from .projector import pseudo_inverse, range_projector
 from .rank import DEFAULT_RTOL
 
 #: Relative residual below which the stopping condition holds.
@@ -33,7 +33,6 @@ def stoppable(jacobians: np.ndarray, rtol: float = DEFAULT_RTOL) -> np.ndarray:
     ee_pinv, _ = pseudo_inverse(jacobians[..., -1, :, :], tolerance)
     induced = jacobians @ ee_pinv[..., None, :, :]  # J_i J_n⁺, (..., n, m, m)
     matrices = first_avoidance_matrices(jacobians, rtol).matrices
-    pinv, _ = pseudo_inverse(matrices, tolerance[..., None])
-    residual = induced - matrices @ (pinv @ induced)
+    residual = induced - range_projector(matrices, tolerance[..., None]) @ induced
     size = np.maximum(np.linalg.norm(induced, axis=(-2, -1)), 1.0)
     return np.linalg.norm(residual, axis=(-2, -1)) <= STOP_RTOL * size

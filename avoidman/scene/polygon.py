@@ -11,7 +11,7 @@ _BLOCK = 16384
 
 
 class Polygon:
-    r"""A simple polygon :math:`P \subset \mathbb{R}^2` in the plane z = 0, used as a working object.
+    r"""A simple polygon :math:`P \subset \mathbb{R}^2` in the plane z = 0: a working object.
 
     The polygon is given by its vertices :math:`p_0, \dots, p_{k-1}` (either orientation; they
     are stored counter-clockwise) and has the edges :math:`[p_i, p_{i+1}]` (indices mod k). The
@@ -58,10 +58,12 @@ class Polygon:
             )
         area = _shoelace_area(v)
         scale = float(np.max(np.ptp(v, axis=0)))
-        if abs(area) <= 1e-12 * scale**2:
+        span = v - v[0]
+        far = int(np.argmax(np.einsum("ij,ij->i", span, span)))
+        off_line = span[far, 0] * span[:, 1] - span[far, 1] * span[:, 0]
+        if np.max(np.abs(off_line)) <= 1e-12 * scale**2:
             raise ValueError(
-                f"polygon {name!r} has zero area (area {area!r}); its vertices must not be "
-                "collinear"
+                f"polygon {name!r} has zero area: all its vertices are collinear, got {v.tolist()}"
             )
         crossing = _first_self_intersection(v)
         if crossing is not None:
@@ -71,6 +73,8 @@ class Polygon:
                 f"{v[(i + 1) % len(v)].tolist()}) meets edge {j} ({v[j].tolist()} -> "
                 f"{v[(j + 1) % len(v)].tolist()}); the polygon must be simple"
             )
+        if abs(area) <= 1e-12 * scale**2:  # pragma: no cover - a simple polygon has area > 0
+            raise ValueError(f"polygon {name!r} has zero area (area {area!r})")
         if area < 0.0:
             v = v[::-1].copy()
             area = -area
@@ -146,8 +150,12 @@ class Polygon:
 
     def _signed_distance(self, points: np.ndarray) -> np.ndarray:
         """Signed distance of trusted points of shape (p, 2) or (p, 3) -> (p,)."""
-        x = np.ascontiguousarray(points[:, 0])
-        y = np.ascontiguousarray(points[:, 1])
+        return self._signed_distance_xy(
+            np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+        )
+
+    def _signed_distance_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Signed distance of trusted points given by contiguous coordinate arrays x, y (p,)."""
         d = np.sqrt(self._squared_distance(x, y))
         (lo_x, lo_y), (hi_x, hi_y) = self._bounds
         boxed = np.flatnonzero((x >= lo_x) & (x <= hi_x) & (y >= lo_y) & (y <= hi_y))
@@ -238,7 +246,8 @@ def _first_self_intersection(v: np.ndarray) -> tuple[int, int] | None:
 
         def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
             return np.sign(
-                (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+                (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
+                - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
             )
 
         def on_segment(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:

@@ -216,8 +216,10 @@ class Scene:
 
             U = \sum_{i=1}^{n} \sum_{j=0}^{N-1} a\big(d(s_{ij})\big) \le 0
 
-        Only links whose bounding box comes within the outer shell radius of an object's
-        bounding box are sampled; every other point has :math:`a = 0` exactly.
+        Only the sample points inside an object's bounding box widened by the outer shell
+        radius are evaluated; every other point has :math:`a = 0` exactly. The points are those
+        of ``points_along_links``, computed by the same formula, so the result equals the plain
+        sum over all points.
 
         Args:
             tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
@@ -230,13 +232,11 @@ class Scene:
         """
         r = self._tips(tips)
         reach = self._shells.outer_radius
-        cfg, a, b = self._near_links(r, reach)
-        flat_count = int(np.prod(r.shape[:-2], dtype=np.int64))
-        if cfg.size == 0:
-            return np.zeros(r.shape[:-2])
-        d = self._culled_distance(self._sample(a, b), reach)
-        per_link = self._shells._value(d).reshape(len(cfg), self._points_per_link).sum(axis=1)
-        u = np.bincount(cfg, weights=per_link, minlength=flat_count)
+        cfg, coords = self._near_points(r, reach)
+        u = np.zeros(int(np.prod(r.shape[:-2], dtype=np.int64)))
+        if cfg.size:
+            a = self._shells._value(self._culled_distance(coords, reach))
+            u += np.bincount(cfg, weights=a, minlength=u.size)
         return u.reshape(r.shape[:-2])
 
     def in_collision(self, tips: object) -> np.ndarray:
@@ -252,13 +252,10 @@ class Scene:
             ValueError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips)
-        cfg, a, b = self._near_links(r, 0.0)
-        flat_count = int(np.prod(r.shape[:-2], dtype=np.int64))
-        out = np.zeros(flat_count, dtype=bool)
+        cfg, coords = self._near_points(r, 0.0)
+        out = np.zeros(int(np.prod(r.shape[:-2], dtype=np.int64)), dtype=bool)
         if cfg.size:
-            d = self._culled_distance(self._sample(a, b), 0.0)
-            hit = np.any(d.reshape(len(cfg), self._points_per_link) <= 0.0, axis=1)
-            out[cfg[hit]] = True
+            out[cfg[self._culled_distance(coords, 0.0) <= 0.0]] = True
         return out.reshape(r.shape[:-2])
 
     def collisions(self, tips: object) -> list[Collision]:
@@ -300,45 +297,89 @@ class Scene:
         # Widen the bounding-box cull a little so that rounding never drops a point at d == reach.
         return reach * (1.0 + 1e-9) + 1e-12
 
-    def _near_links(
-        self, r: np.ndarray, reach: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Links whose bounding box meets an object's bounding box widened by ``reach``.
+    def _near_points(self, r: np.ndarray, reach: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Sample points that lie in some object's bounding box widened by ``reach``.
 
-        Returns the flat configuration index of each such link and its start and end points.
+        Link i is the segment p + t e, t in [0, 1], and its sample points have t = j / (N - 1).
+        The segment lies in the box [lo, hi] for t in the intersection, over the axes k, of the
+        intervals where lo_k <= p_k + t e_k <= hi_k (slab test); only the points with t in the
+        hull of these intervals over the objects are generated (a little generously, so that
+        rounding never drops one), by the formula of points_along_links.
+
+        Returns the flat configuration index of each point and its coordinates axis by axis
+        (x, y for a planar scene, else x, y, z), each of shape (p,).
         """
-        dim = r.shape[-1]
-        flat = r.reshape(-1, r.shape[-2], dim)
-        start, end = flat[:, :-1], flat[:, 1:]
-        lo_seg, hi_seg = np.minimum(start, end), np.maximum(start, end)
+        dim = 2 if self._planar else 3
+        links = r.shape[-2] - 1
+        flat = np.moveaxis(r.reshape(-1, links + 1, r.shape[-1])[..., :dim], -1, 0)
+        start = [flat[k, :, :-1].reshape(-1) for k in range(dim)]
+        end = [flat[k, :, 1:].reshape(-1) for k in range(dim)]
+        step = [e - s for s, e in zip(start, end, strict=True)]
+        with np.errstate(divide="ignore"):
+            inv = [1.0 / e for e in step]
         margin = self._margin(reach)
-        near = np.zeros(start.shape[:2], dtype=bool)
+        t_lo = np.full(start[0].shape, np.inf)
+        t_hi = np.full(start[0].shape, -np.inf)
         for obj in self._objects:
             lo, hi = obj.bounds
-            k = lo.size
-            near |= np.all(hi_seg[..., :k] >= lo - margin, axis=-1) & np.all(
-                lo_seg[..., :k] <= hi + margin, axis=-1
-            )
-        cfg, link = np.nonzero(near)
-        return cfg, start[cfg, link], end[cfg, link]
+            t_in = np.zeros_like(t_lo)
+            t_out = np.ones_like(t_lo)
+            for k in range(lo.size):
+                with np.errstate(invalid="ignore"):
+                    t1 = (lo[k] - margin - start[k]) * inv[k]
+                    t2 = (hi[k] + margin - start[k]) * inv[k]
+                parallel = step[k] == 0.0
+                if np.any(parallel):
+                    # Parallel to the slab: inside it for every t ([-inf, inf]), or for none
+                    # ([inf, inf], empty once intersected with [0, 1]).
+                    inside = (start[k] >= lo[k] - margin) & (start[k] <= hi[k] + margin)
+                    t1[parallel] = np.where(inside[parallel], -np.inf, np.inf)
+                    t2[parallel] = np.inf
+                np.maximum(t_in, np.minimum(t1, t2), out=t_in)
+                np.minimum(t_out, np.maximum(t1, t2), out=t_out)
+            meets = t_in <= t_out
+            np.minimum(t_lo, np.where(meets, t_in, np.inf), out=t_lo)
+            np.maximum(t_hi, np.where(meets, t_out, -np.inf), out=t_hi)
+        seg = np.flatnonzero(t_lo <= t_hi)
+        last = self._points_per_link - 1
+        j_lo = np.maximum(np.ceil(t_lo[seg] * last - 1e-6), 0).astype(np.intp)
+        j_hi = np.minimum(np.floor(t_hi[seg] * last + 1e-6), last).astype(np.intp)
+        counts = np.maximum(j_hi - j_lo + 1, 0)
+        point_seg = np.repeat(seg, counts)
+        j = np.arange(point_seg.size) - np.repeat(np.cumsum(counts) - counts - j_lo, counts)
+        w1 = self._t[j, 0]
+        w0 = 1.0 - w1
+        coords = [w0 * a[point_seg] + w1 * b[point_seg] for a, b in zip(start, end, strict=True)]
+        return point_seg // links, coords
 
-    def _sample(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Sample points of links [a, b] (m, d) -> (m * N, d), as in points_along_links."""
-        pts = (1.0 - self._t) * a[:, None, :] + self._t * b[:, None, :]
-        return pts.reshape(-1, a.shape[-1])
+    def _culled_distance(self, coords: list[np.ndarray], reach: float) -> np.ndarray:
+        """Scene signed distance of points given axis by axis, exact where d <= reach.
 
-    def _culled_distance(self, points: np.ndarray, reach: float) -> np.ndarray:
-        """Scene signed distance of points (p, d), exact where d <= reach, else possibly +inf."""
+        Points outside every object's bounding box widened by ``reach`` get +inf.
+        """
+        if len(self._objects) == 1:  # the points are already inside its widened box
+            return self._object_distance(self._objects[0], coords)
         margin = self._margin(reach)
-        d = np.full(len(points), np.inf)
+        d = np.full(coords[0].shape, np.inf)
         for obj in self._objects:
             lo, hi = obj.bounds
-            k = lo.size
-            sub = points[:, :k]
-            idx = np.flatnonzero(np.all((sub >= lo - margin) & (sub <= hi + margin), axis=1))
-            if idx.size:
-                d[idx] = np.minimum(d[idx], obj._signed_distance(points[idx]))
+            mask = (coords[0] >= lo[0] - margin) & (coords[0] <= hi[0] + margin)
+            for k in range(1, lo.size):
+                mask &= coords[k] >= lo[k] - margin
+                mask &= coords[k] <= hi[k] + margin
+            idx = np.flatnonzero(mask)
+            if not idx.size:
+                continue
+            dist = self._object_distance(obj, [c[idx] for c in coords])
+            d[idx] = np.minimum(d[idx], dist)
         return d
+
+    @staticmethod
+    def _object_distance(obj: WorkingObject, coords: list[np.ndarray]) -> np.ndarray:
+        """Signed distance to one object of points given axis by axis."""
+        if isinstance(obj, Polygon):
+            return obj._signed_distance_xy(coords[0], coords[1])
+        return obj._signed_distance(np.stack(coords, axis=1))
 
     def __repr__(self) -> str:
         objs = ", ".join(repr(o) for o in self._objects)

@@ -1,4 +1,4 @@
-"""Three-dimensional working objects (box, sphere, closed triangle mesh) and their signed distances."""
+"""Three-dimensional working objects (box, sphere, closed mesh) and their signed distances."""
 
 from __future__ import annotations
 
@@ -172,8 +172,7 @@ class Box(_Shape3D):
     def __repr__(self) -> str:
         rot = "" if np.array_equal(self._rotation, np.eye(3)) else ", rotated"
         return (
-            f"Box(name={self._name!r}, center={_fmt(self._center)}, "
-            f"size={_fmt(self._size)}{rot})"
+            f"Box(name={self._name!r}, center={_fmt(self._center)}, size={_fmt(self._size)}{rot})"
         )
 
 
@@ -227,11 +226,13 @@ class Sphere(_Shape3D):
         return np.sqrt(np.sum(np.square(points - self._center), axis=-1)) - self._radius
 
     def __repr__(self) -> str:
-        return f"Sphere(name={self._name!r}, center={_fmt(self._center)}, radius={self._radius:.6g})"
+        return (
+            f"Sphere(name={self._name!r}, center={_fmt(self._center)}, radius={self._radius:.6g})"
+        )
 
 
 class Mesh(_Shape3D):
-    r"""A solid bounded by a closed, consistently oriented triangle mesh (vertices in the world frame).
+    r"""A solid bounded by a closed, consistently oriented triangle mesh in the world frame.
 
     The unsigned distance to the surface is computed by coal: ``coal.distance`` between the
     mesh as a ``coal.BVHModelOBBRSS`` and a point (``coal.Sphere(0)``). Coal treats a mesh as a
@@ -293,7 +294,10 @@ class Mesh(_Shape3D):
                 "three distinct vertices"
             )
         _check_closed(tri, len(v))
-        volume = float(np.sum(np.einsum("ij,ij->i", v[tri[:, 0]], np.cross(v[tri[:, 1]], v[tri[:, 2]])))) / 6.0
+        volume = (
+            float(np.sum(np.einsum("ij,ij->i", v[tri[:, 0]], np.cross(v[tri[:, 1]], v[tri[:, 2]]))))
+            / 6.0
+        )
         scale = float(np.max(np.ptp(v, axis=0)))
         if abs(volume) <= 1e-12 * scale**3:
             raise ValueError(f"mesh {name!r} encloses zero volume (volume {volume!r})")

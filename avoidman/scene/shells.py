@@ -1,4 +1,4 @@
-"""Potential shells around a working object: the layer values a(s) of the potential U (DESIGN §4)."""
+"""Potential shells around a working object: the layer values a(s) of the potential U."""
 
 from __future__ import annotations
 
@@ -155,7 +155,9 @@ def _as_distances(value: object) -> np.ndarray:
     try:
         d = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"signed_distance must be an array of real numbers, got {value!r}") from exc
+        raise ValueError(
+            f"signed_distance must be an array of real numbers, got {value!r}"
+        ) from exc
     if np.any(np.isnan(d)):
         raise ValueError(f"signed_distance must not be NaN, got {d!r}")
     return d

@@ -1,0 +1,271 @@
+"""Damped Newton (Levenberg–Marquardt) inverse kinematics of the IK joints, batched in numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinematics import Robot
+from .planar_ik import wrap_angle
+
+
+class NewtonIK:
+    """Solve ``r(q_F, q_K) = r_d`` for the IK joints q_K with the free joints q_F held, batched.
+
+    Levenberg–Marquardt with the error-dependent damping of Sugihara (2011) and a per-row
+    adaptive factor μ:
+
+    .. math::
+
+        \\Delta q_K = (J_K^\\top J_K + \\mu\\,(\\tfrac12\\|e\\|^2 + \\bar w)\\, I)^{-1} J_K^\\top e,
+        \\qquad e = r_d - r(q)
+
+    where J_K holds the task rows of the EE Jacobian's IK-joint columns. A step is kept only if it
+    lowers ‖e‖ (μ shrinks), otherwise it is refused (μ grows); steps are capped at ``max_step``
+    radians (or metres), limited joints are clipped into their limits after every step and
+    unlimited revolute joints wrapped into [-π, π). A row has converged when ‖e‖ ≤ ``tolerance``.
+
+    The chain is read off the Pinocchio model (:attr:`Robot.chain`). Because the free joints are
+    fixed during the solve, the chain is first reduced, once per call, to m constant rigid
+    segments between the IK joints; an iteration then composes only m joint motions, which is
+    what makes a batched Newton solve of a GA population cheap.
+
+    Starts: the given warm start of a row (if finite), else the best (lowest initial error) of
+    ``restarts + 1`` seeded random starts; a row that fails is retried from the next-best seeded
+    starts, at most ``restarts`` times. Bounded work, no exceptions.
+
+    Args:
+        robot: the arm (position task: rows of the EE's linear velocity only).
+        ik_index: 0-based IK joints (m of them), each moving the EE.
+        tolerance: EE position tolerance (metres).
+        max_iterations: iterations per start.
+        restarts: extra starts for rows that fail.
+        seed: seed of the random starts.
+        max_step: cap of ‖Δq_K‖ per iteration.
+        bias: w̄ of the damping, in units of the arm's reach squared.
+
+    Raises:
+        ValueError: the task has orientation rows, or an IK joint does not move the EE.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        ik_index: np.ndarray,
+        *,
+        tolerance: float = 1e-10,
+        max_iterations: int = 30,
+        restarts: int = 8,
+        seed: int = 0,
+        max_step: float = 0.5,
+        bias: float = 1e-4,
+    ) -> None:
+        if np.any(robot.task_rows > 2):
+            raise ValueError(
+                f"Newton IK solves position tasks ('xy', 'xyz'); task {robot.task!r} has "
+                "orientation rows"
+            )
+        chain = robot.chain
+        self.robot = robot
+        self.ik_index = np.asarray(ik_index, dtype=int)
+        self.m = robot.m
+        self.rows = robot.task_rows
+        self.tolerance = float(tolerance)
+        self.max_iterations = int(max_iterations)
+        self.restarts = int(restarts)
+        self.max_step = float(max_step)
+        self._ee_parent = int(chain.tip_parent[-1])
+        self._ee_offset = chain.tip_offset[-1]
+        if np.any(self.ik_index > self._ee_parent):
+            raise ValueError(
+                f"IK joints {(self.ik_index + 1).tolist()} include joints after the EE's parent "
+                f"joint {self._ee_parent + 1}; they do not move the EE"
+            )
+        self._is_ik = np.zeros(robot.n, dtype=bool)
+        self._is_ik[self.ik_index] = True
+        self._revolute = chain.revolute
+        self._axis = chain.axis
+        self._skew = np.array([_skew(a) for a in chain.axis])
+        self.lower = robot.lower[self.ik_index]
+        self.upper = robot.upper[self.ik_index]
+        self._wraps = chain.revolute[self.ik_index] & ~np.isfinite(self.lower)
+        reach = np.sum(np.linalg.norm(chain.placement_translation, axis=-1)) + np.linalg.norm(
+            self._ee_offset
+        )
+        self.bias = float(bias) * max(reach, 1e-9) ** 2
+        rng = np.random.default_rng(seed)
+        low = np.where(np.isfinite(self.lower), self.lower, -np.pi)
+        high = np.where(np.isfinite(self.upper), self.upper, np.pi)
+        self.starts = rng.uniform(low, high, size=(self.restarts + 1, self.m))
+        #: iterations of the last :meth:`solve` (summed over starts) and rows that needed restarts.
+        self.last_iterations = 0
+        self.last_restarted = 0
+
+    def __repr__(self) -> str:
+        return (
+            f"NewtonIK(robot={self.robot.name!r}, ik_joints={(self.ik_index + 1).tolist()}, "
+            f"tolerance={self.tolerance:g}, max_iterations={self.max_iterations}, "
+            f"restarts={self.restarts})"
+        )
+
+    # ----------------------------------------------------------------- public
+    def solve(
+        self,
+        genes: np.ndarray,
+        free_index: np.ndarray,
+        target: np.ndarray,
+        start: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """IK-joint values for a batch of free-joint values and one (or one per row) target.
+
+        Args:
+            genes: (B, n − m) free-joint values (validated by the caller).
+            free_index: 0-based free joints, in gene order.
+            target: (m,) or (B, m).
+            start: (B, m) IK-joint starts, NaN rows (or ``None``) start cold.
+
+        Returns:
+            ``(q_ik, ok)``: (B, m) the last iterate of every row and (B,) converged flags.
+        """
+        batch = genes.shape[0]
+        target = np.broadcast_to(target, (batch, self.m))
+        segments = self._segments(genes, free_index)
+        cold = np.ones(batch, dtype=bool) if start is None else ~np.all(np.isfinite(start), -1)
+        ranking = None
+        q0 = np.empty((batch, self.m))
+        if start is not None:
+            q0[~cold] = np.clip(start[~cold], self.lower, self.upper)
+        if cold.any():
+            ranking = self._rank_starts(segments, target, np.flatnonzero(cold))
+            q0[cold] = self.starts[ranking[cold, 0]]
+        self.last_iterations = 0
+        q, ok = self._iterate(segments, target, q0)
+        failed = np.flatnonzero(~ok)
+        self.last_restarted = failed.size
+        for attempt in range(self.restarts):
+            if failed.size == 0:
+                break
+            if ranking is None:
+                ranking = np.zeros((batch, self.starts.shape[0]), dtype=int)
+            unranked = failed[~cold[failed] & (attempt == 0)]
+            if unranked.size:
+                ranking[unranked] = self._rank_starts(segments, target, unranked)[unranked]
+            # cold rows used ranking[:, 0] already; warm rows start the ranking at 0.
+            column = np.where(cold[failed], attempt + 1, attempt)
+            column = np.minimum(column, self.starts.shape[0] - 1)
+            starts = self.starts[ranking[failed, column]]
+            sub = [(r[failed], t[failed]) for r, t in segments[0]], segments[1][failed]
+            q_sub, ok_sub = self._iterate(sub, target[failed], starts)
+            q[failed], ok[failed] = q_sub, ok_sub
+            failed = failed[~ok_sub]
+        q = np.where(self._wraps, wrap_angle(q), q)
+        return q, ok
+
+    def task_position(self, genes, free_index, q_ik) -> np.ndarray:
+        """EE task coordinates (B, m) for free-joint values and IK-joint values (for checks)."""
+        segments = self._segments(genes, free_index)
+        return self._evaluate(segments, q_ik)[0]
+
+    # ----------------------------------------------------------------- internals
+    def _segments(self, genes: np.ndarray, free_index: np.ndarray):
+        """Constant rigid transforms between the IK joints and the EE point, given the genes."""
+        batch = genes.shape[0]
+        q = np.zeros((batch, self.robot.n))
+        q[:, free_index] = genes
+        chain = self.robot.chain
+        rotation = np.broadcast_to(np.eye(3), (batch, 3, 3))
+        position = np.zeros((batch, 3))
+        pieces = []
+        for k in range(self._ee_parent + 1):
+            position = position + rotation @ chain.placement_translation[k]
+            rotation = rotation @ chain.placement_rotation[k]
+            if self._is_ik[k]:
+                pieces.append((rotation, position))
+                rotation = np.broadcast_to(np.eye(3), (batch, 3, 3))
+                position = np.zeros((batch, 3))
+            elif self._revolute[k]:
+                rotation = rotation @ _rotation(self._skew[k], q[:, k])
+            else:
+                position = position + (rotation @ self._axis[k]) * q[:, k, None]
+        point = position + rotation @ self._ee_offset
+        return pieces, point
+
+    def _evaluate(self, segments, q_ik: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pieces, point = segments
+        rotation, position = pieces[0]
+        origins, axes = [], []
+        for j, k in enumerate(self.ik_index):
+            axis = rotation @ self._axis[k]
+            origins.append(position)
+            axes.append(axis)
+            if self._revolute[k]:
+                rotation = rotation @ _rotation(self._skew[k], q_ik[:, j])
+            else:
+                position = position + axis * q_ik[:, j, None]
+            if j + 1 < self.m:
+                next_rotation, next_position = pieces[j + 1]
+                position = position + np.einsum("bij,bj->bi", rotation, next_position)
+                rotation = rotation @ next_rotation
+        ee = position + np.einsum("bij,bj->bi", rotation, point)
+        columns = [
+            np.cross(axis, ee - origin) if self._revolute[k] else axis
+            for axis, origin, k in zip(axes, origins, self.ik_index, strict=True)
+        ]
+        jacobian = np.stack(columns, axis=-1)
+        return ee[:, self.rows], jacobian[:, self.rows, :]
+
+    def _rank_starts(self, segments, target, rows: np.ndarray) -> np.ndarray:
+        """Per row, the seeded starts ordered by their initial error (only ``rows`` filled)."""
+        count = self.starts.shape[0]
+        pieces, point = segments
+        tiled = (
+            [(np.repeat(r[rows], count, 0), np.repeat(t[rows], count, 0)) for r, t in pieces],
+            np.repeat(point[rows], count, 0),
+        )
+        ee, _ = self._evaluate(tiled, np.tile(self.starts, (rows.size, 1)))
+        error = np.sum((ee - np.repeat(target[rows], count, 0)) ** 2, axis=-1)
+        ranking = np.zeros((target.shape[0], count), dtype=int)
+        ranking[rows] = np.argsort(error.reshape(rows.size, count), axis=-1, kind="stable")
+        return ranking
+
+    def _iterate(self, segments, target, q):
+        q = q.copy()
+        ee, jacobian = self._evaluate(segments, q)
+        error = target - ee
+        e2 = np.einsum("bi,bi->b", error, error)
+        mu = np.ones(q.shape[0])
+        tol2 = self.tolerance**2
+        eye = np.eye(self.m)
+        for _ in range(self.max_iterations):
+            active = e2 > tol2
+            if not active.any():
+                break
+            self.last_iterations += 1
+            jt = np.swapaxes(jacobian, -1, -2)
+            damping = mu * (0.5 * e2 + self.bias)
+            system = jt @ jacobian + damping[:, None, None] * eye
+            step = np.linalg.solve(system, np.einsum("bij,bj->bi", jt, error)[..., None])[..., 0]
+            norm = np.linalg.norm(step, axis=-1)
+            step *= np.minimum(1.0, self.max_step / np.maximum(norm, 1e-300))[:, None]
+            candidate = q + step
+            candidate = np.where(self._wraps, wrap_angle(candidate), candidate)
+            candidate = np.clip(candidate, self.lower, self.upper)
+            ee_c, jacobian_c = self._evaluate(segments, candidate)
+            error_c = target - ee_c
+            e2_c = np.einsum("bi,bi->b", error_c, error_c)
+            accept = active & (e2_c < e2)
+            q = np.where(accept[:, None], candidate, q)
+            jacobian = np.where(accept[:, None, None], jacobian_c, jacobian)
+            error = np.where(accept[:, None], error_c, error)
+            e2 = np.where(accept, e2_c, e2)
+            mu = np.where(accept, np.maximum(mu * 0.3, 1e-3), np.minimum(mu * 10.0, 1e8))
+        return q, e2 <= tol2
+
+
+def _skew(axis: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+
+
+def _rotation(skew: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations about a fixed unit axis (given by its skew matrix) by ``angle``, Rodrigues."""
+    cos, sin = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    return np.eye(3) + sin * skew + (1.0 - cos) * (skew @ skew)
