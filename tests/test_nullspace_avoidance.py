@@ -58,7 +58,7 @@ def test_ee_avoidance_matrix_vanishes():
     jac = random_planar(6, 100, seed=3)
     stage = ns.first_avoidance_matrices(jac)
     assert np.abs(stage.matrices[:, -1]).max() < 1e-12
-    sigma, axes, rank, kind = ns.avoidance_ellipsoids(
+    _sigma, _axes, rank, kind = ns.avoidance_ellipsoids(
         stage.matrices, ns.tolerance_for(jac)[:, None]
     )
     assert np.all(rank[:, -1] == 0) and np.all(kind[:, -1] == "none")

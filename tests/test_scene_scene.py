@@ -226,7 +226,7 @@ def test_potential_matches_brute_force_on_grid_aligned_chains():
     rng = np.random.default_rng(4)
     objects = [square(0.5, 0.5, 0.25), Polygon([[1.0, -1.0], [2.0, -1.0], [1.5, 0.0]])]
     shells = PotentialShells(0.125)
-    tips = rng.integers(-12, 20, size=(3000, 4, 3)) * 0.125
+    tips = rng.integers(-12, 20, size=(12000, 4, 3)) * 0.125  # more than one block of links
     tips[..., 2] = 0.0
     scene = Scene(objects, shells, points_per_link=5)
     u = scene.potential(tips)

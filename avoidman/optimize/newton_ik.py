@@ -7,6 +7,11 @@ import numpy as np
 from ..kinematics import Robot
 from .planar_ik import wrap_angle
 
+_NEXT = np.array([1, 2, 0])
+#: iterations over which a row must cut its squared error by 10 % or be given up.
+_STALL = 4
+_AFTER = np.array([2, 0, 1])
+
 
 class NewtonIK:
     """Solve ``r(q_F, q_K) = r_d`` for the IK joints q_K with the free joints q_F held, batched.
@@ -85,6 +90,7 @@ class NewtonIK:
         self._revolute = chain.revolute
         self._axis = chain.axis
         self._skew = np.array([_skew(a) for a in chain.axis])
+        self._skew2 = self._skew @ self._skew
         self.lower = robot.lower[self.ik_index]
         self.upper = robot.upper[self.ik_index]
         self._wraps = chain.revolute[self.ik_index] & ~np.isfinite(self.lower)
@@ -183,7 +189,12 @@ class NewtonIK:
                 rotation = np.broadcast_to(np.eye(3), (batch, 3, 3))
                 position = np.zeros((batch, 3))
             elif self._revolute[k]:
-                rotation = rotation @ _rotation(self._skew[k], q[:, k])
+                angle = q[:, k, None, None]
+                rotation = (
+                    rotation
+                    + np.sin(angle) * (rotation @ self._skew[k])
+                    + (1.0 - np.cos(angle)) * (rotation @ self._skew2[k])
+                )
             else:
                 position = position + (rotation @ self._axis[k]) * q[:, k, None]
         point = position + rotation @ self._ee_offset
@@ -192,26 +203,33 @@ class NewtonIK:
     def _evaluate(self, segments, q_ik: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pieces, point = segments
         rotation, position = pieces[0]
-        origins, axes = [], []
+        batch = q_ik.shape[0]
+        axes = np.empty((batch, self.m, 3))
+        origins = np.empty((batch, self.m, 3))
         for j, k in enumerate(self.ik_index):
             axis = rotation @ self._axis[k]
-            origins.append(position)
-            axes.append(axis)
+            axes[:, j] = axis
+            origins[:, j] = position
             if self._revolute[k]:
-                rotation = rotation @ _rotation(self._skew[k], q_ik[:, j])
+                angle = q_ik[:, j, None, None]
+                rotation = (
+                    rotation
+                    + np.sin(angle) * (rotation @ self._skew[k])
+                    + (1.0 - np.cos(angle)) * (rotation @ self._skew2[k])
+                )
             else:
                 position = position + axis * q_ik[:, j, None]
             if j + 1 < self.m:
                 next_rotation, next_position = pieces[j + 1]
-                position = position + np.einsum("bij,bj->bi", rotation, next_position)
+                position = position + (rotation @ next_position[..., None])[..., 0]
                 rotation = rotation @ next_rotation
-        ee = position + np.einsum("bij,bj->bi", rotation, point)
-        columns = [
-            np.cross(axis, ee - origin) if self._revolute[k] else axis
-            for axis, origin, k in zip(axes, origins, self.ik_index, strict=True)
-        ]
-        jacobian = np.stack(columns, axis=-1)
-        return ee[:, self.rows], jacobian[:, self.rows, :]
+        ee = position + (rotation @ point[..., None])[..., 0]
+        lever = ee[:, None, :] - origins
+        linear = (
+            axes[..., _NEXT] * lever[..., _AFTER] - axes[..., _AFTER] * lever[..., _NEXT]
+        )  # a × (x − o), (B, m, 3)
+        linear = np.where(self._revolute[self.ik_index, None], linear, axes)
+        return ee[:, self.rows], np.swapaxes(linear[..., self.rows], -1, -2)
 
     def _rank_starts(self, segments, target, rows: np.ndarray) -> np.ndarray:
         """Per row, the seeded starts ordered by their initial error (only ``rows`` filled)."""
@@ -228,6 +246,8 @@ class NewtonIK:
         return ranking
 
     def _iterate(self, segments, target, q):
+        """LM iterations from ``q``; rows stop when converged or stalled (< 10 % error
+        reduction over ``_STALL`` iterations)."""
         q = q.copy()
         ee, jacobian = self._evaluate(segments, q)
         error = target - ee
@@ -235,37 +255,37 @@ class NewtonIK:
         mu = np.ones(q.shape[0])
         tol2 = self.tolerance**2
         eye = np.eye(self.m)
-        for _ in range(self.max_iterations):
-            active = e2 > tol2
-            if not active.any():
+        live = e2 > tol2
+        checkpoint = e2.copy()
+        for iteration in range(1, self.max_iterations + 1):
+            if not live.any():
                 break
             self.last_iterations += 1
             jt = np.swapaxes(jacobian, -1, -2)
             damping = mu * (0.5 * e2 + self.bias)
             system = jt @ jacobian + damping[:, None, None] * eye
-            step = np.linalg.solve(system, np.einsum("bij,bj->bi", jt, error)[..., None])[..., 0]
-            norm = np.linalg.norm(step, axis=-1)
+            step = np.linalg.solve(system, jt @ error[..., None])[..., 0]
+            norm = np.sqrt(np.einsum("bi,bi->b", step, step))
             step *= np.minimum(1.0, self.max_step / np.maximum(norm, 1e-300))[:, None]
             candidate = q + step
-            candidate = np.where(self._wraps, wrap_angle(candidate), candidate)
+            if self._wraps.any():
+                candidate = np.where(self._wraps, wrap_angle(candidate), candidate)
             candidate = np.clip(candidate, self.lower, self.upper)
             ee_c, jacobian_c = self._evaluate(segments, candidate)
             error_c = target - ee_c
             e2_c = np.einsum("bi,bi->b", error_c, error_c)
-            accept = active & (e2_c < e2)
-            q = np.where(accept[:, None], candidate, q)
-            jacobian = np.where(accept[:, None, None], jacobian_c, jacobian)
-            error = np.where(accept[:, None], error_c, error)
-            e2 = np.where(accept, e2_c, e2)
+            accept = live & (e2_c < e2)
+            q[accept] = candidate[accept]
+            jacobian[accept] = jacobian_c[accept]
+            error[accept] = error_c[accept]
+            e2[accept] = e2_c[accept]
             mu = np.where(accept, np.maximum(mu * 0.3, 1e-3), np.minimum(mu * 10.0, 1e8))
+            live &= e2 > tol2
+            if iteration % _STALL == 0:
+                live &= e2 < 0.9 * checkpoint
+                checkpoint = e2.copy()
         return q, e2 <= tol2
 
 
 def _skew(axis: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-
-
-def _rotation(skew: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotations about a fixed unit axis (given by its skew matrix) by ``angle``, Rodrigues."""
-    cos, sin = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
-    return np.eye(3) + sin * skew + (1.0 - cos) * (skew @ skew)

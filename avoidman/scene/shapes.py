@@ -31,7 +31,7 @@ def _fmt(v: np.ndarray) -> str:
 
 
 class _Shape3D:
-    """Shared boundary code of the 3-D objects: point validation, ``contains``, coal placement."""
+    """Shared boundary code of the 3-D objects: name, bounds, point validation, ``contains``."""
 
     _name: str
     _bounds: np.ndarray

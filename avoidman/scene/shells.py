@@ -125,8 +125,14 @@ class PotentialShells:
         return self._value(_as_distances(signed_distance))
 
     def _value(self, d: np.ndarray) -> np.ndarray:
-        """a(d) for trusted distances."""
-        return self._table[np.searchsorted(self._boundaries, d, side="left")]
+        """a(d) for trusted distances: the table entry at the number of boundaries below d."""
+        if self._boundaries.size > 8:
+            return self._table[np.searchsorted(self._boundaries, d, side="left")]
+        # For a few layers, counting comparisons is faster than a binary search.
+        index = (d > self._boundaries[0]).astype(np.intp)
+        for b in self._boundaries[1:]:
+            index += d > b
+        return self._table[index]
 
     def layer(self, signed_distance: object) -> np.ndarray:
         """Index k of the layer u_k containing each distance, or K + 1 beyond the outer radius.

@@ -1,0 +1,1 @@
+"""Views of robots and their ellipsoids: the live meshcat viewer and matplotlib figures."""
