@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jacobi import jacobi_size, jacobi_svd
+
 
 def singular_values(matrices: np.ndarray) -> np.ndarray:
     """Singular values in descending order, batched (..., m, k) -> (..., min(m, k)).
@@ -21,7 +23,7 @@ def singular_values(matrices: np.ndarray) -> np.ndarray:
     """
     if _two_rows(matrices):
         return _two_row_singular_values(matrices)
-    if _jacobi_size(matrices):
+    if jacobi_size(matrices):
         return jacobi_svd(matrices)[1]
     return np.linalg.svd(matrices, compute_uv=False)
 
@@ -35,7 +37,7 @@ def left_singular_vectors(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     """
     if _two_rows(matrices):
         return _two_row_singular_values(matrices), _two_row_left_vectors(matrices)
-    if _jacobi_size(matrices):
+    if jacobi_size(matrices):
         u, sigma, _ = jacobi_svd(matrices)
         return sigma, _proper(u)
     u, sigma, _ = np.linalg.svd(matrices, full_matrices=True)
@@ -51,7 +53,7 @@ def compact_svd(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     (forming ``Aᵀ(AAᵀ)⁻¹`` instead would lose ``eps · (σ_1/σ_2)²``).
     """
     if not _two_rows(matrices):
-        if _jacobi_size(matrices):
+        if jacobi_size(matrices):
             u, sigma, v = jacobi_svd(matrices)
         else:
             u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
@@ -59,99 +61,75 @@ def compact_svd(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
         flip = np.linalg.det(u) < 0
         sign = np.where(flip[..., None], np.r_[np.ones(u.shape[-1] - 1), -1.0], 1.0)
         return u * sign[..., None, :], sigma, v * sign[..., None, :]
-    sigma = _two_row_singular_values(matrices)
-    u = _two_row_left_vectors(matrices)
-    w = np.swapaxes(matrices, -1, -2) @ u  # (..., k, 2): Aᵀ u_j = σ_j v_j
-    v1 = _normalised(w[..., 0])
-    w2 = w[..., 1] - np.einsum("...i,...i->...", w[..., 1], v1)[..., None] * v1
+    first, second = _columns(matrices)
+    gram = _gram(first, second)
+    sigma = _sigma(first, second, gram)
+    cos, sin = _rotation(gram)
+    # Aᵀ u_j = σ_j v_j, one column entry at a time: (k, ...) each
+    v1 = _normalised(first * cos + second * sin)
+    w2 = second * cos - first * sin
+    w2 -= np.sum(w2 * v1, axis=0) * v1
     v2 = _normalised(w2)
-    return u, sigma, np.stack([v1, v2], axis=-1)
-
-
-#: Row counts handled by the vectorized Jacobi SVD (LAPACK's per-matrix call costs more there).
-JACOBI_ROWS = (3,)
-
-#: Fewest matrices for which the Jacobi path pays off (below it, LAPACK's loop is quicker).
-JACOBI_MIN_BATCH = 256
-
-#: Most Jacobi sweeps; three-row matrices converge to rounding in four or five.
-JACOBI_MAX_SWEEPS = 12
-
-
-def jacobi_svd(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One-sided (Hestenes) Jacobi SVD on the rows, vectorized over the whole batch.
-
-    Plane rotations G_pq applied from the left make the rows of ``Gᵀ A`` mutually orthogonal:
-
-    .. math::
-
-        \zeta = \frac{\beta - \alpha}{2\gamma},\quad
-        t = \frac{\operatorname{sign}\zeta}{|\zeta| + \sqrt{1 + \zeta^2}},\quad
-        (\alpha, \beta, \gamma) = (r_p \cdot r_p,\ r_q \cdot r_q,\ r_p \cdot r_q)
-
-    until every ``|γ| ≤ eps √(αβ)``; then ``σ_j = ‖r_j‖``, ``v_j = r_j / σ_j`` and U is the
-    product of the rotations. One-sided Jacobi computes small singular values to high relative
-    accuracy, which the rank rule needs.
-
-    Args:
-        matrices: (..., m, k).
-
-    Returns:
-        ``(u, sigma, v)`` sorted by descending σ: (..., m, m), (..., m), (..., k, m).
-    """
-    batch, (m, k) = matrices.shape[:-2], matrices.shape[-2:]
-    flat = matrices.reshape(-1, m, k)
-    layout = np.ascontiguousarray(np.moveaxis(flat, 0, -1))  # (m, k, N): batch last
-    rows = [layout[j] for j in range(m)]
-    columns = [np.zeros((m, flat.shape[0])) for _ in range(m)]
-    for j in range(m):
-        columns[j][j] = 1.0
-    eps = np.finfo(float).eps
-    for _ in range(JACOBI_MAX_SWEEPS):
-        rotated = False
-        for p in range(m - 1):
-            for q in range(p + 1, m):
-                rp, rq = rows[p], rows[q]
-                alpha = np.einsum("kn,kn->n", rp, rp)
-                beta = np.einsum("kn,kn->n", rq, rq)
-                gamma = np.einsum("kn,kn->n", rp, rq)
-                active = np.abs(gamma) > eps * np.sqrt(alpha * beta)
-                if not active.any():
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * np.where(active, gamma, 1.0))
-                t = np.copysign(1.0, zeta) / (np.abs(zeta) + np.sqrt(1.0 + zeta * zeta))
-                t[~active] = 0.0
-                c = 1.0 / np.sqrt(1.0 + t * t)
-                s = c * t
-                rows[p], rows[q] = c * rp - s * rq, s * rp + c * rq
-                up, uq = columns[p], columns[q]
-                columns[p], columns[q] = c * up - s * uq, s * up + c * uq
-        if not rotated:
-            break
-    sigma = np.sqrt(np.stack([np.einsum("kn,kn->n", r, r) for r in rows], axis=-1))  # (N, m)
-    u = np.moveaxis(np.stack(columns, axis=1), -1, 0)  # (N, m, m), column j = columns[j]
-    r = np.moveaxis(np.stack(rows, axis=-1), 1, 0)  # (N, k, m), column j = row j
-    v = np.divide(r, sigma[:, None, :], out=np.zeros_like(r), where=sigma[:, None, :] > 0)
-    order = np.argsort(-sigma, axis=-1, kind="stable")
-    sigma = np.take_along_axis(sigma, order, axis=-1)
-    u = np.take_along_axis(u, order[:, None, :], axis=-1)
-    v = np.take_along_axis(v, order[:, None, :], axis=-1)
-    return u.reshape(*batch, m, m), sigma.reshape(*batch, m), v.reshape(*batch, k, m)
-
-
-def _jacobi_size(matrices: np.ndarray) -> bool:
-    rows, columns = matrices.shape[-2:]
-    count = matrices.size // max(rows * columns, 1)
-    return rows in JACOBI_ROWS and columns >= rows and count >= JACOBI_MIN_BATCH
+    v = np.moveaxis(np.stack([v1, v2], axis=-1), 0, -2)
+    return _rotation_matrix(cos, sin), sigma, v
 
 
 def _two_rows(matrices: np.ndarray) -> bool:
     return matrices.shape[-2] == 2 and matrices.shape[-1] >= 2
 
 
+def _columns(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two rows of (..., 2, k) matrices as (k, ...) arrays, contiguous along the batch.
+
+    The closed forms below then run as a few element-wise passes over long contiguous arrays,
+    which is several times faster than reductions over the short last axes of the stack.
+    """
+    rows = np.ascontiguousarray(np.moveaxis(matrices, (-2, -1), (0, 1)))
+    return rows[0], rows[1]
+
+
+def _gram(first: np.ndarray, second: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries ``a, b, c`` of ``M Mᵀ = [[a, b], [b, c]]`` from the rows given as (k, ...)."""
+    a = first[0] * first[0]
+    b = first[0] * second[0]
+    c = second[0] * second[0]
+    for j in range(1, first.shape[0]):
+        a += first[j] * first[j]
+        b += first[j] * second[j]
+        c += second[j] * second[j]
+    return a, b, c
+
+
+def _sigma(first: np.ndarray, second: np.ndarray, gram) -> np.ndarray:
+    """σ_1 from the Gram matrix, σ_1 σ_2 from the 2 × 2 minors (Cauchy–Binet): (..., 2)."""
+    a, b, c = gram
+    largest = np.sqrt(0.5 * (a + c) + np.sqrt((0.5 * (a - c)) ** 2 + b * b))
+    product = np.zeros_like(largest)
+    for j in range(first.shape[0]):
+        for k in range(j + 1, first.shape[0]):
+            minor = first[j] * second[k]
+            minor -= first[k] * second[j]
+            minor *= minor
+            product += minor
+    np.sqrt(product, out=product)
+    smallest = np.divide(product, largest, out=np.zeros_like(largest), where=largest > 0)
+    return np.stack([largest, np.minimum(smallest, largest)], axis=-1)
+
+
+def _rotation(gram) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine and sine of the angle of the first eigenvector of ``[[a, b], [b, c]]``."""
+    a, b, c = gram
+    angle = 0.5 * np.arctan2(2.0 * b, a - c)
+    return np.cos(angle), np.sin(angle)
+
+
+def _rotation_matrix(cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+    return np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)
+
+
 def _normalised(vectors: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    """Unit vectors along axis 0 (zero where the vector is zero)."""
+    norm = np.sqrt(np.sum(vectors * vectors, axis=0))
     return np.divide(vectors, norm, out=np.zeros_like(vectors), where=norm > 0)
 
 
@@ -163,23 +141,9 @@ def _proper(u: np.ndarray) -> np.ndarray:
 
 
 def _two_row_left_vectors(matrices: np.ndarray) -> np.ndarray:
-    first, second = matrices[..., 0, :], matrices[..., 1, :]
-    a = np.einsum("...j,...j->...", first, first)
-    c = np.einsum("...j,...j->...", second, second)
-    b = np.einsum("...j,...j->...", first, second)
-    angle = 0.5 * np.arctan2(2.0 * b, a - c)
-    cos, sin = np.cos(angle), np.sin(angle)
-    return np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)
+    return _rotation_matrix(*_rotation(_gram(*_columns(matrices))))
 
 
 def _two_row_singular_values(matrices: np.ndarray) -> np.ndarray:
-    first, second = matrices[..., 0, :], matrices[..., 1, :]
-    a = np.einsum("...j,...j->...", first, first)
-    c = np.einsum("...j,...j->...", second, second)
-    b = np.einsum("...j,...j->...", first, second)
-    largest = np.sqrt(0.5 * (a + c) + np.sqrt((0.5 * (a - c)) ** 2 + b**2))
-    outer = first[..., :, None] * second[..., None, :]
-    minors = outer - np.swapaxes(outer, -1, -2)
-    product = np.sqrt(0.5 * np.einsum("...jk,...jk->...", minors, minors))
-    smallest = np.divide(product, largest, out=np.zeros_like(largest), where=largest > 0)
-    return np.stack([largest, np.minimum(smallest, largest)], axis=-1)
+    first, second = _columns(matrices)
+    return _sigma(first, second, _gram(first, second))
