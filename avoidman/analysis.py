@@ -35,6 +35,7 @@ class AvoidanceAnalysis:
         tips: (n + 1, 3) base point and link tips.
         jacobians: (n, m, n) J_1 .. J_n.
         tolerance: () the rank tolerance used.
+        ee_singular_values: (m,) singular values of J_n.
         done: links whose tasks precede this stage (empty for the first analysis).
     """
 
@@ -50,6 +51,7 @@ class AvoidanceAnalysis:
     jacobians: np.ndarray
     projector: np.ndarray
     tolerance: np.ndarray
+    ee_singular_values: np.ndarray
     rtol: float
     done: tuple[int, ...] = field(default=())
 
@@ -82,13 +84,12 @@ class AvoidanceAnalysis:
     @cached_property
     def ee_rank(self) -> np.ndarray:
         """Rank of the EE Jacobian J_n (m when the EE is not singular)."""
-        sigma = ns.singular_values(self.jacobians[..., -1, :, :])
-        return ns.numerical_rank(sigma, self.tolerance)
+        return ns.numerical_rank(self.ee_singular_values, self.tolerance)
 
     @cached_property
     def near_singular(self) -> np.ndarray:
         """(n,) links with a non-zero semi-axis below ``NEAR_SINGULAR_RATIO · σ_max(J_n)``."""
-        scale = ns.velocity_scale(self.jacobians)[..., None, None]
+        scale = self.ee_singular_values[..., :1, None]
         small = (self.singular_values > 0) & (self.singular_values < ns.NEAR_SINGULAR_RATIO * scale)
         return np.any(small, axis=-1)
 
@@ -113,8 +114,18 @@ class AvoidanceAnalysis:
         )
 
 
-def _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol) -> AvoidanceAnalysis:
-    sigma, axes, rank, kind = ns.avoidance_ellipsoids(stage.matrices, tolerance[..., None])
+def _from_stage(robot, q, stage, tips, jacobians, rtol) -> AvoidanceAnalysis:
+    tolerance = stage.tolerance
+    # ᵅM_n = J_n P = 0 identically (P projects into the null space of J_n): its ellipsoid is
+    # "none" by definition, so only links 1..n-1 are decomposed; the computed ᵅM_n stays in M.
+    sigma, axes, rank, kind = ns.avoidance_ellipsoids(
+        stage.matrices[..., :-1, :, :], tolerance[..., None]
+    )
+    batch, m = stage.matrices.shape[:-3], robot.m
+    sigma = np.concatenate([sigma, np.zeros((*batch, 1, m))], axis=-2)
+    axes = np.concatenate([axes, np.broadcast_to(np.eye(m), (*batch, 1, m, m))], axis=-3)
+    rank = np.concatenate([rank, np.zeros((*batch, 1), dtype=rank.dtype)], axis=-1)
+    kind = np.concatenate([kind, np.full((*batch, 1), "none", dtype=object)], axis=-1)
     return AvoidanceAnalysis(
         robot=robot,
         q=q,
@@ -128,22 +139,21 @@ def _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol) -> AvoidanceA
         jacobians=jacobians,
         projector=stage.projector,
         tolerance=tolerance,
+        ee_singular_values=stage.ee_singular_values,
         rtol=rtol,
         done=stage.done,
     )
 
 
-def _kinematics(robot: Robot, q, rtol: float):
+def _kinematics(robot: Robot, q):
     robot.require_redundant()
     q = robot.check_q(q)
     tips, jacobians = robot.kinematics(q)
-    tolerance = ns.tolerance_for(jacobians, rtol)
-    _warn_if_singular(jacobians, tolerance)
-    return q, tips, jacobians, tolerance
+    return q, tips, jacobians
 
 
-def _warn_if_singular(jacobians: np.ndarray, tolerance: np.ndarray) -> None:
-    sigma = ns.singular_values(jacobians[..., -1, :, :])
+def _warn_if_singular(stage: ns.AvoidanceStage) -> None:
+    sigma, tolerance = stage.ee_singular_values, stage.tolerance
     smallest, largest = sigma[..., -1], sigma[..., 0]
     singular = smallest <= tolerance
     near = ~singular & (smallest < ns.NEAR_SINGULAR_RATIO * largest)
@@ -179,9 +189,10 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL) -> AvoidanceAnalysis
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    q, tips, jacobians, tolerance = _kinematics(robot, q, rtol)
+    q, tips, jacobians = _kinematics(robot, q)
     stage = ns.first_avoidance_matrices(jacobians, rtol)
-    return _from_stage(robot, q, stage, tips, jacobians, tolerance, rtol)
+    _warn_if_singular(stage)
+    return _from_stage(robot, q, stage, tips, jacobians, rtol)
 
 
 def plural(
@@ -203,6 +214,7 @@ def plural(
     order = check_links(order, robot.n, "order link")
     if len(set(order)) != len(order):
         raise ValueError(f"order must not repeat a link, got {order}")
-    q, tips, jacobians, tolerance = _kinematics(robot, q, rtol)
+    q, tips, jacobians = _kinematics(robot, q)
     stages = ns.plural_avoidance_matrices(jacobians, order, rtol)
-    return [_from_stage(robot, q, s, tips, jacobians, tolerance, rtol) for s in stages]
+    _warn_if_singular(stages[0])
+    return [_from_stage(robot, q, s, tips, jacobians, rtol) for s in stages]

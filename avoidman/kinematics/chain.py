@@ -121,12 +121,13 @@ class SerialChain:
         frames_rotation, frames_position, origins, axes = [], [], [], []
         for k in range(self.n):
             position = position + rotation @ self.placement_translation[k]
-            rotation = rotation @ self.placement_rotation[k]
+            if not np.array_equal(self.placement_rotation[k], np.eye(3)):
+                rotation = rotation @ self.placement_rotation[k]
             world_axis = rotation @ self.axis[k]
             origins.append(position)
             axes.append(world_axis)
             if self.revolute[k]:
-                rotation = rotation @ _axis_rotation(self.axis[k], q[..., k])
+                rotation = _rotate_about_axis(rotation, self.axis[k], q[..., k])
             else:
                 position = position + world_axis * q[..., k, None]
             frames_rotation.append(rotation)
@@ -158,16 +159,37 @@ class SerialChain:
         Returns:
             Array (..., n_tips, len(rows), n).
         """
-        lever = tips[..., :, None, :] - origins[..., None, :, :]  # (..., tips, n, 3)
-        world_axes = np.broadcast_to(axes[..., None, :, :], lever.shape)
-        linear = np.where(
-            self.revolute[:, None], np.cross(world_axes, lever), world_axes
-        )  # (..., tips, n, 3)
-        angular = np.where(self.revolute[:, None], world_axes, 0.0)
-        six = np.concatenate([linear, angular], axis=-1)  # (..., tips, n, 6)
         moves = np.arange(self.n)[None, :] <= self.tip_parent[:, None]  # (tips, n)
-        six = np.where(moves[..., None], six, 0.0)
-        return np.swapaxes(six[..., rows], -1, -2)
+        revolute = self.revolute & np.ones_like(moves)
+        z = axes[..., None, :, :]  # (..., 1, n, 3)
+        lever = tips[..., :, None, :] - origins[..., None, :, :]  # (..., tips, n, 3)
+        rows_out = []
+        for row in rows:
+            if row < 3:  # linear velocity: a_k × (x_i − o_k), or a_k for prismatic joints
+                b, c = (row + 1) % 3, (row + 2) % 3
+                value = z[..., b] * lever[..., c] - z[..., c] * lever[..., b]
+                if not np.all(self.revolute):
+                    value = np.where(revolute, value, z[..., row])
+            else:  # angular velocity: a_k for revolute joints, 0 for prismatic ones
+                value = np.where(revolute, np.broadcast_to(z[..., row - 3], lever.shape[:-1]), 0.0)
+            rows_out.append(np.where(moves, value, 0.0))
+        return np.stack(rows_out, axis=-2)
+
+
+def _rotate_about_axis(rotation: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``rotation @ Rot(axis, angle)``, batched; column operations when the axis is ±x, ±y, ±z."""
+    aligned = np.flatnonzero(np.abs(axis) == 1.0)
+    if aligned.size != 1:
+        return rotation @ _axis_rotation(axis, angle)
+    a = int(aligned[0])
+    b, c = (a + 1) % 3, (a + 2) % 3
+    cos = np.cos(angle)[..., None]
+    sin = (np.sin(angle) * axis[a])[..., None]
+    out = np.array(rotation, copy=True)
+    col_b, col_c = rotation[..., :, b], rotation[..., :, c]
+    out[..., :, b] = cos * col_b + sin * col_c
+    out[..., :, c] = cos * col_c - sin * col_b
+    return out
 
 
 def _axis_rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:

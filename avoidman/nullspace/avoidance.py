@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .projector import complement_projector, null_space_projector, pseudo_inverse, range_projector
+from .projector import complement_projector, pseudo_inverse, range_projector
 from .rank import DEFAULT_RTOL, rank_tolerance, velocity_scale
+from .svd import compact_svd
 
 
 @dataclass(frozen=True)
@@ -19,11 +20,15 @@ class AvoidanceStage:
         matrices: ᵅM_1 .. ᵅM_n, (..., n, m, n).
         projector: the projector they are built on, ``L_n ∏_β (I − ᵝM⁺ ᵝM)``, (..., n, n).
         done: links whose tasks came before this stage (1-based).
+        tolerance: the rank tolerance of each configuration (...,).
+        ee_singular_values: singular values of J_n, (..., m).
     """
 
     matrices: np.ndarray
     projector: np.ndarray
     done: tuple[int, ...]
+    tolerance: np.ndarray
+    ee_singular_values: np.ndarray
 
     def __repr__(self) -> str:
         return f"AvoidanceStage(shape={self.matrices.shape}, done={self.done})"
@@ -42,7 +47,8 @@ def first_avoidance_matrices(jacobians: np.ndarray, rtol: float = DEFAULT_RTOL) 
 
         {}^1M_i = J_i L_n = J_i (I_n - J_n^+ J_n),\\qquad i = 1..n
 
-    (¹M_n = 0 up to rounding.)
+    (¹M_n = 0 up to rounding.) The SVD of J_n is taken once and gives the rank tolerance, the
+    projector ``L_n = I − Σ_{σ_j > τ} v_j v_jᵀ`` and the EE singular values.
 
     Args:
         jacobians: J_1 .. J_n, (..., n, m, n).
@@ -51,9 +57,13 @@ def first_avoidance_matrices(jacobians: np.ndarray, rtol: float = DEFAULT_RTOL) 
     Returns:
         The first :class:`AvoidanceStage`.
     """
-    tolerance = tolerance_for(jacobians, rtol)
-    projector = null_space_projector(jacobians[..., -1, :, :], tolerance)
-    return AvoidanceStage(jacobians @ projector[..., None, :, :], projector, ())
+    m, n = jacobians.shape[-2:]
+    _, sigma, v = compact_svd(jacobians[..., -1, :, :])
+    tolerance = rank_tolerance(sigma[..., 0], (m, n), rtol)
+    kept = v * (sigma > tolerance[..., None])[..., None, :]
+    projector = np.eye(n) - kept @ np.swapaxes(v, -1, -2)
+    matrices = jacobians @ projector[..., None, :, :]
+    return AvoidanceStage(matrices, projector, (), tolerance, sigma)
 
 
 def next_stage(
@@ -68,11 +78,14 @@ def next_stage(
 
     For α = 1 this is ²M_j = J_j L_n (I − ¹M_i⁺ ¹M_i). The link just served gets rank 0.
     """
-    tolerance = tolerance_for(jacobians, rtol)
     matrix = stage.matrices[..., link - 1, :, :]
-    projector = stage.projector @ complement_projector(matrix, tolerance)
+    projector = stage.projector @ complement_projector(matrix, stage.tolerance)
     return AvoidanceStage(
-        jacobians @ projector[..., None, :, :], projector, (*stage.done, int(link))
+        jacobians @ projector[..., None, :, :],
+        projector,
+        (*stage.done, int(link)),
+        stage.tolerance,
+        stage.ee_singular_values,
     )
 
 

@@ -24,7 +24,7 @@ def singular_values(matrices: np.ndarray) -> np.ndarray:
     if _two_rows(matrices):
         return _two_row_singular_values(matrices)
     if jacobi_size(matrices):
-        return jacobi_svd(matrices)[1]
+        return jacobi_svd(matrices, want_v=False)[1]
     return np.linalg.svd(matrices, compute_uv=False)
 
 
@@ -38,8 +38,8 @@ def left_singular_vectors(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     if _two_rows(matrices):
         return _two_row_singular_values(matrices), _two_row_left_vectors(matrices)
     if jacobi_size(matrices):
-        u, sigma, _ = jacobi_svd(matrices)
-        return sigma, _proper(u)
+        u, sigma, _ = jacobi_svd(matrices, want_v=False)
+        return sigma, u
     u, sigma, _ = np.linalg.svd(matrices, full_matrices=True)
     return sigma, _proper(u)
 
@@ -54,13 +54,11 @@ def compact_svd(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """
     if not _two_rows(matrices):
         if jacobi_size(matrices):
-            u, sigma, v = jacobi_svd(matrices)
-        else:
-            u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
-            v = np.swapaxes(vt, -1, -2)
+            return jacobi_svd(matrices)
+        u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
         flip = np.linalg.det(u) < 0
         sign = np.where(flip[..., None], np.r_[np.ones(u.shape[-1] - 1), -1.0], 1.0)
-        return u * sign[..., None, :], sigma, v * sign[..., None, :]
+        return u * sign[..., None, :], sigma, np.swapaxes(vt, -1, -2) * sign[..., None, :]
     first, second = _columns(matrices)
     gram = _gram(first, second)
     sigma = _sigma(first, second, gram)
