@@ -209,3 +209,19 @@ def test_bad_configurations_get_clear_errors(q, words):
         robot.jacobians(q)
     for word in words:
         assert word in str(caught.value)
+
+
+def test_bundled_urdfs_are_found_where_the_package_is_installed():
+    import importlib.metadata
+    from pathlib import Path
+
+    from avoidman.kinematics import robots_directory
+
+    folder = robots_directory()
+    for name in ("pa10.urdf", "planar4.urdf", "planar7.urdf"):
+        assert (folder / name).is_file()
+    package = Path(am.__file__).resolve().parent
+    if not (package.parent / "robots").is_dir():  # a wheel install, not the source tree
+        files = {str(f) for f in importlib.metadata.files("avoidman")}
+        assert "avoidman/data/robots/pa10.urdf" in files
+        assert folder == package / "data" / "robots"
