@@ -60,6 +60,9 @@ class Robot:
                 pin.Frame(f"avoidman_tip_{i}", parent, placement, pin.FrameType.OP_FRAME)
             )
         self._pin_q_index = np.array([model.joints[k].idx_q for k in range(1, self.n + 1)])
+        self._pin_v_index = np.array([model.joints[k].idx_v for k in range(1, self.n + 1)])
+        self._tip_frame_ids = [model.getFrameId(f"avoidman_tip_{i}") for i in range(1, self.n + 1)]
+        self._data = model.createData()
         self.lower, self.upper = self._position_limits()
         self.velocity_limit = np.array(
             [model.velocityLimit[model.joints[k].idx_v] for k in range(1, self.n + 1)], dtype=float
@@ -109,10 +112,31 @@ class Robot:
             :meth:`jacobians`.
         """
         q = self.check_q(q)
+        if q.ndim == 1:
+            return self._pinocchio_kinematics(q)
         tips, origins, axes, base = self.chain.forward(q)
         jacobians = self.chain.spatial_jacobians(tips, origins, axes, self.task_rows)
         base_point = np.broadcast_to(base, (*q.shape[:-1], 1, 3))
         return np.concatenate([base_point, tips], axis=-2), jacobians
+
+    def _pinocchio_kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One configuration through Pinocchio (faster than numpy for a single q).
+
+        ``computeJointJacobians`` then ``getFrameJacobian(LOCAL_WORLD_ALIGNED)`` of every tip
+        frame; the batched numpy path computes the same matrices (tests check both).
+        """
+        model, data = self.model, self._data
+        pin.computeJointJacobians(model, data, self.to_pinocchio(q))
+        pin.updateFramePlacements(model, data)
+        tips = np.empty((self.n + 1, 3))
+        tips[0] = self.chain.placement_translation[0]
+        jacobians = np.empty((self.n, self.m, self.n))
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i, frame in enumerate(self._tip_frame_ids):
+            tips[i + 1] = data.oMf[frame].translation
+            full = pin.getFrameJacobian(model, data, frame, world)
+            jacobians[i] = full[self.task_rows][:, self._pin_v_index]
+        return tips, jacobians
 
     def tip_positions(self, q) -> np.ndarray:
         """World positions of the base point, then the tip of links 1..n (the last is the EE).
@@ -124,6 +148,13 @@ class Robot:
             Array (n + 1, 3), or (B, n + 1, 3) for a batch.
         """
         q = self.check_q(q)
+        if q.ndim == 1:
+            pin.framesForwardKinematics(self.model, self._data, self.to_pinocchio(q))
+            frames = self._data.oMf
+            return np.vstack(
+                [self.chain.placement_translation[0]]
+                + [frames[f].translation for f in self._tip_frame_ids]
+            )
         tips, _, _, base = self.chain.forward(q)
         base_point = np.broadcast_to(base, (*q.shape[:-1], 1, 3))
         return np.concatenate([base_point, tips], axis=-2)
