@@ -1,0 +1,55 @@
+"""The configuration control law: EE tracking plus a null-space velocity (DESIGN §6)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..nullspace import DEFAULT_RTOL, compact_svd, rank_tolerance
+
+
+def tracking_law(
+    ee_jacobian: np.ndarray,
+    ee_velocity: np.ndarray,
+    ee_error: np.ndarray,
+    null_velocity: np.ndarray | None = None,
+    kp: float = 5.0,
+    rtol: float = DEFAULT_RTOL,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint velocity that tracks the EE path and moves the shape inside the null space.
+
+    .. math::
+
+        \\dot q_d = J_n^+ (\\dot r_d + K_p (r_d - r)) + L_n v,\\qquad L_n = I - J_n^+ J_n
+
+    With K_p = 0 this is the published form; K_p keeps integration drift off the EE.
+
+    Args:
+        ee_jacobian: J_n, (m, n).
+        ee_velocity: ṙ_d, (m,).
+        ee_error: r_d − r, (m,).
+        null_velocity: v, (n,), or ``None`` for the minimum-norm solution.
+        kp: K_p (1/s).
+        rtol: rank tolerance of the pseudo-inverse.
+
+    Returns:
+        ``(qdot, null_part)``: the joint velocity and its null-space part L_n v.
+    """
+    u, sigma, v = compact_svd(ee_jacobian)
+    tolerance = rank_tolerance(sigma[0], ee_jacobian.shape, rtol)
+    keep = sigma > tolerance
+    inverse = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=keep)
+    task = ee_velocity + kp * ee_error
+    qdot = v @ (inverse * (u.T @ task))
+    null_part = np.zeros_like(qdot)
+    if null_velocity is not None:
+        kept = v[:, keep]
+        null_part = null_velocity - kept @ (kept.T @ null_velocity)
+    return qdot + null_part, null_part
+
+
+def shape_error(robot, target: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``q̃ − q``, the short way round for joints without limits (revolute, unbounded)."""
+    difference = np.asarray(target, dtype=float) - q
+    wrap = robot.chain.unbounded
+    difference[wrap] = (difference[wrap] + np.pi) % (2.0 * np.pi) - np.pi
+    return difference

@@ -1,0 +1,209 @@
+"""Controllers: no preview, single preview and multiple preview on the 1-step GA (DESIGN §6)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..optimize.ga import OneStepGA
+from .law import shape_error
+
+
+@dataclass
+class ControlContext:
+    """What a controller is set up with before a run.
+
+    Attributes:
+        robot: the arm.
+        scene: the working scene (or ``None``).
+        index_kwargs: keyword arguments of the AMSIP index (e.g. ``length_unit``, ``ke``, ``ku``).
+        dt: the control period (s).
+        seed: RNG seed for the GA.
+        q0: the initial configuration (GA populations are seeded with its shape).
+        path: the whole desired path; given only to off-line controllers (``offline = True``),
+            preview controllers see the path through their camera window alone.
+    """
+
+    robot: object
+    scene: object
+    index_kwargs: dict = field(default_factory=dict)
+    dt: float = 1.0 / 30.0
+    seed: int = 0
+    q0: np.ndarray | None = None
+    path: object = None
+
+
+@dataclass
+class Command:
+    """One period's decision: the null-space velocity v and what it aims at."""
+
+    null_velocity: np.ndarray | None
+    future_shapes: list[np.ndarray] = field(default_factory=list)
+    future_times: list[float] = field(default_factory=list)
+    future_fitness: list[float] = field(default_factory=list)
+
+
+class Controller:
+    """Base class: ``reset(context)`` once, then ``command(t, q, window)`` every period.
+
+    Attributes:
+        horizon: how far ahead (s) the controller reads the path through its camera window.
+        name: a short name for logs and tables.
+    """
+
+    horizon: float = 0.0
+    name: str = "controller"
+    offline: bool = False
+
+    def reset(self, context: ControlContext) -> None:
+        self.context = context
+
+    def command(self, t: float, q: np.ndarray, window) -> Command:  # pragma: no cover
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(horizon={self.horizon:g})"
+
+
+class NoPreview(Controller):
+    """The minimum-norm solution (v = 0), or a local AMSIP gradient ascent in the null space.
+
+    .. math::
+
+        v = k_g\\, \\nabla_q S(q)
+
+    with the gradient by central differences (batched: one AMSIP call on 2n configurations).
+
+    Args:
+        gradient_gain: k_g; 0 gives the plain minimum-norm solution.
+        step: finite-difference step (rad).
+    """
+
+    name = "none"
+
+    def __init__(self, gradient_gain: float = 0.0, step: float = 1e-4) -> None:
+        self.gradient_gain = float(gradient_gain)
+        self.step = float(step)
+
+    def command(self, t, q, window) -> Command:
+        if self.gradient_gain == 0.0 or window.scene is None:
+            return Command(None)
+        from ..indices import amsip
+
+        n = q.size
+        probes = np.repeat(q[None], 2 * n, axis=0)
+        probes[np.arange(n), np.arange(n)] += self.step
+        probes[n + np.arange(n), np.arange(n)] -= self.step
+        values = amsip(self.context.robot, probes, window.scene, **self.context.index_kwargs)
+        gradient = (values[:n] - values[n:]) / (2.0 * self.step)
+        return Command(self.gradient_gain * gradient)
+
+
+class MultiplePreview(Controller):
+    """Multiple preview control: p future optimal shapes, weighted (DESIGN §6).
+
+    .. math::
+
+        t_k^* = t + k\\,\\tilde t,\\qquad
+        v = K_v \\Big(\\sum_{k=1}^{p} k_k\\, \\tilde q_d(t_k^*) - q\\Big),\\qquad \\sum_k k_k = 1
+
+    Every period, a 1-step GA with one population per future time runs one generation at
+    r_d(t_k^*) (read through the camera window) and offers its best shape q̃_d(t_k^*). The
+    difference is taken the short way round for unlimited joints.
+
+    Args:
+        horizon: t̃, the spacing of the future times (s); the controller reads p·t̃ ahead.
+        weights: k_1 .. k_p (positive; normalised to sum 1). Published: (0.3, 0.65, 0.05).
+        kv: K_v (1/s), a scalar or one gain per joint.
+        population, elite: GA settings; further keyword arguments go to :class:`OneStepGA`.
+    """
+
+    name = "multiple"
+
+    def __init__(
+        self,
+        horizon: float = 5.0,
+        weights: Sequence[float] = (0.3, 0.65, 0.05),
+        kv: float | Sequence[float] = 0.5,
+        population: int = 32,
+        elite: int = 2,
+        **ga_options,
+    ) -> None:
+        weights = np.asarray(weights, dtype=float)
+        if (
+            weights.ndim != 1
+            or weights.size == 0
+            or np.any(~np.isfinite(weights))
+            or np.any(weights <= 0)
+        ):
+            raise ValueError(f"weights must be positive numbers, got {weights.tolist()}")
+        if not np.isfinite(horizon) or horizon <= 0:
+            raise ValueError(f"horizon must be a positive number of seconds, got {horizon}")
+        self.step_ahead = float(horizon)
+        self.weights = weights / weights.sum()
+        self.horizon = self.step_ahead * weights.size
+        self.kv = kv
+        self.population = population
+        self.elite = elite
+        self.ga_options = ga_options
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(horizon={self.step_ahead:g}, "
+            f"weights={np.round(self.weights, 4).tolist()}, kv={self.kv})"
+        )
+
+    def reset(self, context: ControlContext) -> None:
+        super().reset(context)
+        fitness = "amsip" if context.scene is not None else "amsi"
+        self.ga = OneStepGA(
+            context.robot,
+            fitness=fitness,
+            scene=context.scene,
+            population=self.population,
+            elite=self.elite,
+            seed=context.seed,
+            fitness_kwargs=context.index_kwargs,
+            initial_q=None if context.q0 is None else context.q0[None],
+            **self.ga_options,
+        )
+        self.kv_vector = np.broadcast_to(np.asarray(self.kv, dtype=float), (context.robot.n,))
+
+    def future_times(self, t: float) -> np.ndarray:
+        return t + self.step_ahead * np.arange(1, self.weights.size + 1)
+
+    def command(self, t, q, window) -> Command:
+        times = self.future_times(t)
+        targets = np.atleast_2d(window.position(times))
+        results = self.ga.step_many(targets)
+        target_shape = np.zeros_like(q)
+        shapes = []
+        for weight, result in zip(self.weights, results, strict=True):
+            shape = result.q if result.ok else q
+            shapes.append(shape)
+            target_shape += weight * (q + shape_error(self.context.robot, shape, q))
+        velocity = self.kv_vector * shape_error(self.context.robot, target_shape, q)
+        return Command(
+            velocity,
+            future_shapes=shapes,
+            future_times=list(times),
+            future_fitness=[float(r.fitness) for r in results],
+        )
+
+
+class SinglePreview(MultiplePreview):
+    """Single preview control: one future optimal shape at t* = t + t̃ (DESIGN §6).
+
+    .. math::
+
+        v = K_v (\\tilde q_d(t + \\tilde t) - q)
+
+    Published: t̃ = 10 s.
+    """
+
+    name = "single"
+
+    def __init__(self, horizon: float = 10.0, kv: float | Sequence[float] = 0.5, **options):
+        super().__init__(horizon=horizon, weights=(1.0,), kv=kv, **options)

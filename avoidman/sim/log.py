@@ -1,0 +1,112 @@
+"""The simulation log: time series of the run, its collisions, and the summary numbers."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: Arrays written to ``log.npz`` (all of shape (steps, ...)).
+ARRAYS = (
+    "t",
+    "q",
+    "qdot",
+    "tips",
+    "target",
+    "E",
+    "U",
+    "S",
+    "sv",
+    "tracking_error",
+    "saturated",
+    "collided",
+    "null_leak",
+)
+
+
+@dataclass(frozen=True)
+class CollisionEvent:
+    """A point of a link inside a working object at one step (link 1-based)."""
+
+    time: float
+    link: int
+    point_index: int
+    position: tuple
+    object_name: str
+    depth: float
+
+
+@dataclass
+class SimulationLog:
+    """Everything a run records, one row per control period.
+
+    Attributes:
+        t: (S,) times. q, qdot: (S, n). tips: (S, n + 1, 3). target: (S, m) r_d(t).
+        E, U, S: (S,) AMSI, potential, AMSIP (E in the scenario's length unit).
+        sv: (S, n, m) singular values of every link's ¹M_i (SI units).
+        tracking_error: (S,) ‖r_d − r‖ in metres. saturated: (S,) a limit was hit.
+        collided: (S,) some link point inside an object. null_leak: (S,) ‖J_n L_n v‖, the EE
+        velocity the null-space term would add (zero up to rounding).
+        collisions: every :class:`CollisionEvent`.
+        future: per step, the future optimal shapes the controller aimed at (may be empty).
+    """
+
+    arrays: dict[str, np.ndarray]
+    collisions: list[CollisionEvent]
+    controller: str
+    scenario: str
+    dt: float
+    wall_time_s: float
+    future: list[list[np.ndarray]] = field(default_factory=list, repr=False)
+
+    def __getattr__(self, name: str):
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return (
+            f"SimulationLog(controller={self.controller!r}, scenario={self.scenario!r}, "
+            f"steps={self.steps}, collisions={len(self.collisions)})"
+        )
+
+    @property
+    def steps(self) -> int:
+        return int(self.arrays["t"].size)
+
+    def summary(self) -> dict:
+        """The numbers of ``summary.json`` (see the CLI's ``avoidman simulate``)."""
+        collided = self.arrays["collided"]
+        first = float(self.arrays["t"][collided][0]) if collided.any() else None
+        return {
+            "controller": self.controller,
+            "scenario": self.scenario,
+            "duration_s": float(self.arrays["t"][-1]) if self.steps else 0.0,
+            "steps": self.steps,
+            "dt_s": self.dt,
+            "collided": bool(collided.any()),
+            "first_collision_time_s": first,
+            "collisions": len(self.collisions),
+            "collision_steps": int(collided.sum()),
+            "first_collision_link": self.collisions[0].link if self.collisions else None,
+            "min_S": float(np.min(self.arrays["S"])),
+            "mean_S": float(np.mean(self.arrays["S"])),
+            "min_E": float(np.min(self.arrays["E"])),
+            "mean_E": float(np.mean(self.arrays["E"])),
+            "max_tracking_error_m": float(np.max(self.arrays["tracking_error"])),
+            "max_joint_speed_rad_s": float(np.max(np.abs(self.arrays["qdot"]))),
+            "saturated_steps": int(self.arrays["saturated"].sum()),
+            "max_null_leak": float(np.max(self.arrays["null_leak"])),
+            "wall_time_s": self.wall_time_s,
+        }
+
+    def save(self, directory: str | Path) -> Path:
+        """Write ``log.npz`` and ``summary.json`` into ``directory`` (created if needed)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(directory / "log.npz", **self.arrays)
+        (directory / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
+        return directory

@@ -1,0 +1,241 @@
+"""The fixed-step control loop: controller, limits, integration, collision checks, the log."""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..control.law import tracking_law
+from ..control.preview import ControlContext, Controller
+from ..indices import amsi_from_jacobians, avoidance_singular_values
+from ..optimize.ga import OneStepGA
+from .log import ARRAYS, CollisionEvent, SimulationLog
+from .window import PreviewWindow
+
+#: The video rate the method was designed for.
+DEFAULT_RATE_HZ = 30.0
+
+
+def initial_configuration(
+    robot, target, scene=None, index_kwargs=None, seed: int = 0, generations: int = 300
+) -> np.ndarray:
+    """The best shape for the EE at ``target``: the 1-step GA run for many generations.
+
+    Args:
+        robot: the arm. target: (m,) EE position. scene: working scene (AMSIP) or ``None``
+        (AMSI). index_kwargs: the index's keyword arguments. seed: GA seed.
+        generations: generations at the fixed target.
+
+    Raises:
+        ValueError: no reachable shape was found (the target is out of reach).
+    """
+    ga = OneStepGA(
+        robot,
+        fitness="amsip" if scene is not None else "amsi",
+        scene=scene,
+        population=64,
+        seed=seed,
+        fitness_kwargs=index_kwargs or {},
+    )
+    best = None
+    for _ in range(generations):
+        best = ga.step(target)
+    if best is None or not best.ok:
+        raise ValueError(
+            f"no configuration puts the end-effector on {np.round(target, 4).tolist()}"
+        )
+    return best.q
+
+
+def simulate(
+    robot,
+    path,
+    controller: Controller,
+    *,
+    scene=None,
+    duration: float | None = None,
+    dt: float = 1.0 / DEFAULT_RATE_HZ,
+    q0=None,
+    kp: float = 5.0,
+    index_kwargs: dict | None = None,
+    seed: int = 0,
+    stop_on_collision: bool = False,
+    substeps: int = 4,
+    viewer=None,
+    progress: bool = True,
+    scenario_name: str = "custom",
+    window_factory=PreviewWindow,
+) -> SimulationLog:
+    """Run a controller along an EE path at a fixed control period (DESIGN §6).
+
+    Every period: read r_d(t), ṙ_d(t) (through the controller's camera window), ask the
+    controller for its null-space velocity v (one GA generation per period for the preview
+    controllers), and integrate
+
+    .. math::
+
+        \\dot q = J_n^+ (\\dot r_d + K_p (r_d - r)) + L_n v
+
+    over the period in ``substeps`` Euler steps, re-evaluating J_n at each (v is held). Joint
+    velocities above their URDF limits shrink the null-space part first and, only if the EE
+    task alone exceeds them, the whole q̇ (see :func:`saturate`); positions are clipped to their
+    limits. Both are logged as saturated steps. Collisions are checked every period and logged with time, link and point;
+    the run goes on unless ``stop_on_collision``.
+
+    Args:
+        robot: the arm. path: the desired EE path (``position``, ``velocity``, ``duration``).
+        controller: a :class:`~avoidman.control.Controller`.
+        scene: the working scene (or ``None``).
+        duration: seconds to simulate (default: the path's duration).
+        dt: control period (default 1/30 s).
+        q0: initial configuration (default: :func:`initial_configuration` at r_d(0)).
+        kp: K_p of the tracking law (1/s).
+        index_kwargs: keyword arguments of the indices (``length_unit``, ``ke``, ``ku``).
+        seed: seed of every random choice (GA, initial shape).
+        stop_on_collision: end the run at the first collision.
+        substeps: integration steps per period.
+        viewer: an object with ``display(q, ...)`` (e.g. the meshcat viewer), or ``None``.
+        progress: show a progress bar.
+        window_factory: builds the camera window (tests swap in a stricter one).
+
+    Returns:
+        The :class:`~avoidman.sim.log.SimulationLog`.
+
+    Raises:
+        ValueError: the initial configuration does not put the EE on r_d(0), a bad period.
+    """
+    if not np.isfinite(dt) or dt <= 0:
+        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    index_kwargs = dict(index_kwargs or {})
+    duration = float(path.duration if duration is None else duration)
+    steps = int(round(duration / dt)) + 1
+    rows = robot.task_rows
+    if q0 is None:
+        q0 = initial_configuration(robot, path.position(0.0), scene, index_kwargs, seed)
+    q = robot.check_q(q0, "q0").astype(float).copy()
+    start_error = np.linalg.norm(robot.ee_position(q)[rows] - path.position(0.0))
+    if start_error > 1e-3:
+        raise ValueError(
+            f"q0 puts the end-effector {start_error:.4g} m away from the path start "
+            f"{np.round(path.position(0.0), 4).tolist()}"
+        )
+    offline_path = path if getattr(controller, "offline", False) else None
+    controller.reset(ControlContext(robot, scene, index_kwargs, dt, seed, q.copy(), offline_path))
+    length_unit = index_kwargs.get("length_unit", 1.0)
+    ke, ku = index_kwargs.get("ke", 1.0), index_kwargs.get("ku", 1.0)
+    record = {name: [] for name in ARRAYS}
+    collisions: list[CollisionEvent] = []
+    future: list[list[np.ndarray]] = []
+    started = time.perf_counter()
+    bar = tqdm(range(steps), desc=controller.name, unit="step", disable=not progress, leave=False)
+    for k in bar:
+        t = k * dt
+        tips, jacobians = robot.kinematics(q)
+        window = window_factory(path, t, controller.horizon, scene)
+        target = path.position(t)
+        sigma, rank = avoidance_singular_values(jacobians)
+        energy = float(amsi_from_jacobians(jacobians, length_unit=length_unit))
+        potential = float(scene.potential(tips)) if scene is not None else 0.0
+        hits = scene.collisions(tips) if scene is not None else []
+        for hit in hits:
+            collisions.append(
+                CollisionEvent(
+                    t, hit.link, hit.point_index, hit.position, hit.object_name, hit.depth
+                )
+            )
+        command = controller.command(t, q, window)
+        future.append(command.future_shapes)
+        q_next, qdot, leak, saturated = _integrate(robot, q, path, t, dt, command, kp, substeps)
+        for name, value in (
+            ("t", t),
+            ("q", q.copy()),
+            ("qdot", qdot),
+            ("tips", tips),
+            ("target", target),
+            ("E", energy),
+            ("U", potential),
+            ("S", ke * energy + ku * potential),
+            ("sv", sigma),
+            ("tracking_error", float(np.linalg.norm(tips[-1, rows] - target))),
+            ("saturated", saturated),
+            ("collided", bool(hits)),
+            ("null_leak", leak),
+        ):
+            record[name].append(value)
+        if viewer is not None:
+            _show(viewer, q, command)
+        q = q_next
+        if hits and stop_on_collision:
+            break
+    bar.close()
+    arrays = {name: np.asarray(values) for name, values in record.items()}
+    return SimulationLog(
+        arrays,
+        collisions,
+        controller.name,
+        scenario_name,
+        dt,
+        time.perf_counter() - started,
+        future,
+    )
+
+
+def _integrate(robot, q, path, t, dt, command, kp, substeps):
+    """Advance q over one period [t, t + dt]; returns (q, mean q̇, max null leak, saturated).
+
+    The tracking part reads the desired path only inside the present period.
+    """
+    h = dt / substeps
+    rows = robot.task_rows
+    limit = robot.velocity_limit
+    saturated = False
+    leak = 0.0
+    mean_qdot = np.zeros_like(q)
+    for j in range(substeps):
+        now = t + j * h
+        tips, jacobians = robot.kinematics(q)
+        ee_jacobian = jacobians[-1]
+        error = path.position(now) - tips[-1, rows]
+        qdot, null_part = tracking_law(
+            ee_jacobian, path.velocity(now), error, command.null_velocity, kp
+        )
+        leak = max(leak, float(np.linalg.norm(ee_jacobian @ null_part)))
+        qdot, limited = saturate(qdot - null_part, null_part, limit)
+        saturated |= limited
+        q_next = q + qdot * h
+        clipped = np.clip(q_next, robot.lower, robot.upper)
+        if np.any(clipped != q_next):
+            saturated = True
+        q = clipped
+        mean_qdot += qdot / substeps
+    return q, mean_qdot, leak, saturated
+
+
+def saturate(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Joint velocity ``task + α·null`` within ``|q̇_k| ≤ limit_k``, shrinking the shape first.
+
+    The largest α ∈ [0, 1] that keeps every joint within its limit scales the null-space part
+    (the EE task is untouched); if the task part alone exceeds a limit, the null part is
+    dropped and the task part scaled down uniformly (direction kept, the EE lags). Returns ``(q̇, limited)``.
+    """
+    if np.all(np.abs(task + null) <= limit):
+        return task + null, False
+    if np.any(np.abs(task) > limit):
+        return task / float(np.max(np.abs(task) / limit)), True
+    with np.errstate(divide="ignore", invalid="ignore"):
+        upper = np.where(null > 0, (limit - task) / null, np.inf)
+        lower = np.where(null < 0, (-limit - task) / null, np.inf)
+    alpha = float(np.clip(min(upper.min(), lower.min()), 0.0, 1.0))
+    return task + alpha * null, True
+
+
+def _show(viewer, q, command) -> None:
+    try:
+        viewer.display(q, ghosts=command.future_shapes)
+    except TypeError:
+        viewer.display(q)
+    except Exception as error:  # a viewer never stops a simulation
+        warnings.warn(f"viewer failed ({error}); going on without it", stacklevel=3)
