@@ -111,7 +111,7 @@ def simulate(
         raise ValueError(f"dt must be a positive number of seconds, got {dt}")
     index_kwargs = dict(index_kwargs or {})
     duration = float(path.duration if duration is None else duration)
-    steps = int(round(duration / dt)) + 1
+    steps = round(duration / dt) + 1
     rows = robot.task_rows
     if q0 is None:
         q0 = initial_configuration(robot, path.position(0.0), scene, index_kwargs, seed)
@@ -136,7 +136,7 @@ def simulate(
         tips, jacobians = robot.kinematics(q)
         window = window_factory(path, t, controller.horizon, scene)
         target = path.position(t)
-        sigma, rank = avoidance_singular_values(jacobians)
+        sigma, _rank = avoidance_singular_values(jacobians)
         energy = float(amsi_from_jacobians(jacobians, length_unit=length_unit))
         potential = float(scene.potential(tips)) if scene is not None else 0.0
         hits = scene.collisions(tips) if scene is not None else []
