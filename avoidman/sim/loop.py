@@ -59,11 +59,11 @@ def simulate(
     duration: float | None = None,
     dt: float = 1.0 / DEFAULT_RATE_HZ,
     q0=None,
-    kp: float = 5.0,
+    kp: float = 10.0,
     index_kwargs: dict | None = None,
     seed: int = 0,
     stop_on_collision: bool = False,
-    substeps: int = 4,
+    substeps: int = 2,
     viewer=None,
     progress: bool = True,
     scenario_name: str = "custom",
@@ -79,7 +79,7 @@ def simulate(
 
         \\dot q = J_n^+ (\\dot r_d + K_p (r_d - r)) + L_n v
 
-    over the period in ``substeps`` Euler steps, re-evaluating J_n at each (v is held). Joint
+    over the period in ``substeps`` midpoint-rule steps, re-evaluating J_n at each (v is held). Joint
     velocities above their URDF limits shrink the null-space part first and, only if the EE
     task alone exceeds them, the whole q̇ (see :func:`saturate`); positions are clipped to their
     limits. Both are logged as saturated steps. Collisions are checked every period and logged with time, link and point;
@@ -196,14 +196,13 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
     mean_qdot = np.zeros_like(q)
     for j in range(substeps):
         now = t + j * h
-        tips, jacobians = robot.kinematics(q)
-        ee_jacobian = jacobians[-1]
-        error = path.position(now) - tips[-1, rows]
-        qdot, null_part = tracking_law(
-            ee_jacobian, path.velocity(now), error, command.null_velocity, kp
+        # midpoint rule (second order): the law at q, then at q + h/2 q̇, the second one used
+        qdot, null_part, limited, step_leak = _law(robot, q, path, now, command, kp, limit)
+        q_half = np.clip(q + 0.5 * h * qdot, robot.lower, robot.upper)
+        qdot, null_part, limited, step_leak = _law(
+            robot, q_half, path, now + 0.5 * h, command, kp, limit
         )
-        leak = max(leak, float(np.linalg.norm(ee_jacobian @ null_part)))
-        qdot, limited = saturate(qdot - null_part, null_part, limit)
+        leak = max(leak, step_leak)
         saturated |= limited
         q_next = q + qdot * h
         clipped = np.clip(q_next, robot.lower, robot.upper)
@@ -212,6 +211,19 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
         q = clipped
         mean_qdot += qdot / substeps
     return q, mean_qdot, leak, saturated
+
+
+def _law(robot, q, path, now, command, kp, limit):
+    """Saturated joint velocity of the tracking law at (q, now), its null part and leak."""
+    tips, jacobians = robot.kinematics(q)
+    ee_jacobian = jacobians[-1]
+    error = path.position(now) - tips[-1, robot.task_rows]
+    qdot, null_part = tracking_law(
+        ee_jacobian, path.velocity(now), error, command.null_velocity, kp
+    )
+    leak = float(np.linalg.norm(ee_jacobian @ null_part))
+    qdot, limited = saturate(qdot - null_part, null_part, limit)
+    return qdot, null_part, limited, leak
 
 
 def saturate(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
