@@ -91,7 +91,7 @@ def test_joint_limits_hold_and_saturation_is_logged():
     robot = am.load_robot("pa10", load_geometry=False)
     q0 = np.array([0.3, 0.6, 0.2, 1.2, 0.1, 0.8, 0.0])
     start = robot.ee_position(q0)
-    path = Polyline(np.array([start, start + [0.0, 0.15, 0.0]]), speed=0.05)
+    path = Polyline(np.array([start, start + np.array([0.0, 0.15, 0.0])]), speed=0.05)
 
     class Violent(NoPreview):
         name = "violent"
@@ -142,6 +142,6 @@ def test_collisions_are_logged_with_time_link_and_point(planar_case):
 
 
 def test_a_start_off_the_path_is_refused(planar_case):
-    robot, path, scene = planar_case
+    robot, path, _ = planar_case
     with pytest.raises(ValueError, match="away from the path start"):
         simulate(robot, path, NoPreview(), q0=np.zeros(4), duration=1.0, progress=False)

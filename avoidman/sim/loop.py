@@ -189,7 +189,6 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
     The tracking part reads the desired path only inside the present period.
     """
     h = dt / substeps
-    rows = robot.task_rows
     limit = robot.velocity_limit
     saturated = False
     leak = 0.0
@@ -197,11 +196,9 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
     for j in range(substeps):
         now = t + j * h
         # midpoint rule (second order): the law at q, then at q + h/2 q̇, the second one used
-        qdot, null_part, limited, step_leak = _law(robot, q, path, now, command, kp, limit)
+        qdot, _, _ = _law(robot, q, path, now, command, kp, limit)
         q_half = np.clip(q + 0.5 * h * qdot, robot.lower, robot.upper)
-        qdot, null_part, limited, step_leak = _law(
-            robot, q_half, path, now + 0.5 * h, command, kp, limit
-        )
+        qdot, limited, step_leak = _law(robot, q_half, path, now + 0.5 * h, command, kp, limit)
         leak = max(leak, step_leak)
         saturated |= limited
         q_next = q + qdot * h
@@ -214,7 +211,8 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
 
 
 def _law(robot, q, path, now, command, kp, limit):
-    """Saturated joint velocity of the tracking law at (q, now), its null part and leak."""
+    """Saturated joint velocity of the tracking law at (q, now), whether it was limited, and
+    the EE velocity ‖J_n L_n v‖ its null-space part adds (zero up to rounding)."""
     tips, jacobians = robot.kinematics(q)
     ee_jacobian = jacobians[-1]
     error = path.position(now) - tips[-1, robot.task_rows]
@@ -223,7 +221,7 @@ def _law(robot, q, path, now, command, kp, limit):
     )
     leak = float(np.linalg.norm(ee_jacobian @ null_part))
     qdot, limited = saturate(qdot - null_part, null_part, limit)
-    return qdot, null_part, limited, leak
+    return qdot, limited, leak
 
 
 def saturate(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
