@@ -1,0 +1,112 @@
+"""``avoidman simulate``: run a controller on a scenario, write the log, summary and figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+CONTROLLERS = ("none", "single", "multiple", "planning")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate", help="run a controller on a scenario (log, summary and figures)"
+    )
+    parser.add_argument("scenario", help="bundled scenario name or a .toml file")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="multiple")
+    viewer = parser.add_mutually_exclusive_group()
+    viewer.add_argument("--viewer", dest="viewer", action="store_true", help="live meshcat view")
+    viewer.add_argument("--no-viewer", dest="viewer", action="store_false", help="(default)")
+    parser.set_defaults(viewer=False)
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
+    parser.add_argument("--stop-on-collision", action="store_true")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(handler=run)
+
+
+def make_controller(name: str, hints=None):
+    """A controller by name, with the scenario's ``[controller]`` hints where they apply."""
+    from ..control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
+
+    hints = dict(hints or {})
+    kv = hints.get("kv", None)
+    extra = {} if kv is None else {"kv": kv}
+    if name == "none":
+        return NoPreview()
+    if name == "single":
+        return SinglePreview(horizon=hints.get("single_horizon", 10.0), **extra)
+    if name == "multiple":
+        return MultiplePreview(
+            horizon=hints.get("multiple_horizon", 5.0),
+            weights=hints.get("weights", (0.3, 0.65, 0.05)),
+            **extra,
+        )
+    if name == "planning":
+        return PathPlanning()
+    raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+
+
+def controller_hints(scenario) -> dict:
+    """The scenario's ``[controller]`` table, with the key names the controllers use."""
+    hints = dict(scenario.controller)
+    renamed = {}
+    for key, value in hints.items():
+        renamed[{"kv": "kv"}.get(key, key)] = value
+    return renamed
+
+
+def write_figures(scenario, log, out: Path) -> list[Path]:
+    """The figures of one run: S over time, singular values, snapshots (planar arms)."""
+    from ..viz import sim_figures
+
+    figures = [sim_figures.plot_s_over_time({log.controller: log}, out / "S_over_time.png")]
+    robot = scenario.robot
+    links = list(range(1, robot.n + 1)) if robot.n <= 7 else list(range(1, 8))
+    figures.append(sim_figures.plot_singular_values(log, links, out / "singular_values.png"))
+    if robot.planar_lengths is not None:
+        times = np.arange(0.0, float(log.t[-1]) + 1e-9, max(float(log.t[-1]) / 10.0, 1e-9))
+        figures.append(
+            sim_figures.plot_planar_snapshots(
+                robot, log, scenario.scene, times, out / "snapshots.png", scenario.length_unit
+            )
+        )
+    return figures
+
+
+def run(args) -> int:
+    from ..scenario import load_scenario
+    from ..sim.loop import simulate
+
+    scenario = load_scenario(args.scenario)
+    controller = make_controller(args.controller, controller_hints(scenario))
+    viewer = None
+    if args.viewer:
+        from ..viz.meshcat_viewer import Viewer
+
+        viewer = Viewer(scenario.robot)
+        viewer.show_scene(scenario.scene)
+    log = simulate(
+        scenario.robot,
+        scenario.path,
+        controller,
+        scene=scenario.scene,
+        duration=args.duration if args.duration is not None else scenario.duration,
+        index_kwargs=scenario.index_kwargs,
+        seed=args.seed,
+        stop_on_collision=args.stop_on_collision,
+        viewer=viewer,
+        progress=not args.quiet,
+        scenario_name=scenario.name,
+    )
+    out = log.save(args.out)
+    figures = write_figures(scenario, log, out)
+    summary = log.summary()
+    print(json.dumps(summary, indent=2))
+    print(
+        f"wrote {out / 'summary.json'}, {out / 'log.npz'} and {', '.join(f.name for f in figures)}"
+    )
+    return 0
