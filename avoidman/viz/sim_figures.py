@@ -5,14 +5,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .plots import draw_planar_arm, draw_scene, link_color, save_figure  # noqa: E402
+from .plots import draw_planar_arm, draw_scene, link_color, save_figure
 
 
 def plot_s_over_time(logs: Mapping[str, object], path, symlog: bool = True) -> Path:
