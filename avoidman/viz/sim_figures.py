@@ -5,15 +5,15 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from .plots import draw_planar_arm, draw_scene, link_color, save_figure
+from .plots import draw_planar_arm, draw_scene, link_color, new_figure, save_figure
 
 
 def plot_s_over_time(logs: Mapping[str, object], path, symlog: bool = True) -> Path:
     """S(t) of one or several runs (one line each), collisions marked; written to ``path``."""
-    figure, ax = plt.subplots(figsize=(8, 4.2))
+    figure = new_figure(8, 4.2)
+    ax = figure.subplots()
     for label, log in logs.items():
         line = ax.plot(log.t, log.S, label=label, lw=1.4)[0]
         if log.collided.any():
@@ -29,13 +29,13 @@ def plot_s_over_time(logs: Mapping[str, object], path, symlog: bool = True) -> P
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     save_figure(figure, path)
-    plt.close(figure)
     return Path(path)
 
 
 def plot_singular_values(log, links: Sequence[int], path, length_unit: float = 1.0) -> Path:
     """Singular values of ¹M_i over time, one panel per link (as published for the PA10)."""
-    figure, axes = plt.subplots(len(links), 1, figsize=(7, 1.8 * len(links)), sharex=True)
+    figure = new_figure(7, 1.8 * len(links))
+    axes = figure.subplots(len(links), 1, sharex=True)
     axes = np.atleast_1d(axes)
     for ax, link in zip(axes, links, strict=True):
         values = log.sv[:, link - 1, :] / length_unit
@@ -55,7 +55,6 @@ def plot_singular_values(log, links: Sequence[int], path, length_unit: float = 1
     unit = "m" if length_unit == 1.0 else f"{length_unit:g} m"
     axes[0].set_title(f"singular values of the avoidance matrices ¹M_i [{unit}/rad]")
     save_figure(figure, path)
-    plt.close(figure)
     return Path(path)
 
 
@@ -64,7 +63,8 @@ def plot_planar_snapshots(
 ) -> Path:
     """The arm with its avoidance ellipses at the given times, with the object and the path."""
     rows = int(np.ceil(len(times) / columns))
-    figure, axes = plt.subplots(rows, columns, figsize=(3.2 * columns, 3.0 * rows))
+    figure = new_figure(3.2 * columns, 3.0 * rows)
+    axes = figure.subplots(rows, columns)
     axes = np.atleast_1d(axes).ravel()
     for ax, when in zip(axes, times, strict=False):
         k = int(np.argmin(np.abs(log.t - when)))
@@ -79,5 +79,4 @@ def plot_planar_snapshots(
     for ax in axes[len(times) :]:
         ax.axis("off")
     save_figure(figure, path)
-    plt.close(figure)
     return Path(path)
