@@ -4,6 +4,7 @@ from .analysis import AvoidanceAnalysis, SingularityWarning, analyze, plural
 from .indices import amsi, amsip, link_measures, manipulability, potential, singular_value_sum
 from .kinematics import Robot, available_robots, load_robot
 from .nullspace import Ellipsoid
+from .scenario import Scenario, ScenarioError, available_scenarios, load_scenario
 
 __version__ = "0.1.0"
 
@@ -11,14 +12,18 @@ __all__ = [
     "AvoidanceAnalysis",
     "Ellipsoid",
     "Robot",
+    "Scenario",
+    "ScenarioError",
     "SingularityWarning",
     "__version__",
     "amsi",
     "amsip",
     "analyze",
     "available_robots",
+    "available_scenarios",
     "link_measures",
     "load_robot",
+    "load_scenario",
     "manipulability",
     "plural",
     "potential",

@@ -14,6 +14,7 @@ import argparse
 import statistics
 import time
 import warnings
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -70,10 +71,11 @@ def main() -> None:
         np.testing.assert_allclose(
             am.analyze(robot, batch[:50]).singular_values, reference, atol=1e-9
         )
-        loop_one = median_time(lambda: plain_loop(robot, batch[:1]), args.repeat * 5)
-        loop_batch = median_time(lambda: plain_loop(robot, batch), max(args.repeat // 2, 1))
-        ours_one = median_time(lambda: am.analyze(robot, batch[0]), args.repeat * 5)
-        ours_batch = median_time(lambda: am.analyze(robot, batch), args.repeat)
+        one, many = batch[:1], batch
+        loop_one = median_time(partial(plain_loop, robot, one), args.repeat * 5)
+        loop_batch = median_time(partial(plain_loop, robot, many), max(args.repeat // 2, 1))
+        ours_one = median_time(partial(am.analyze, robot, one[0]), args.repeat * 5)
+        ours_batch = median_time(partial(am.analyze, robot, many), args.repeat)
         for label, ours, loop, count in (
             ("one configuration", ours_one, loop_one, 1),
             (f"batch of {args.batch}", ours_batch, loop_batch, args.batch),

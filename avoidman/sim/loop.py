@@ -166,7 +166,7 @@ def simulate(
         ):
             record[name].append(value)
         if viewer is not None:
-            _show(viewer, q, command)
+            _show(viewer, q, t, command, window)
         q = q_next
         if hits and stop_on_collision:
             break
@@ -242,10 +242,14 @@ def saturate(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> tuple[np.
     return task + alpha * null, True
 
 
-def _show(viewer, q, command) -> None:
+def _show(viewer, q, t, command, window) -> None:
+    """One frame for the viewer (rate-limited on its side; a viewer never stops a run)."""
+    points = None
+    if window.horizon > 0:
+        points = window.visible_path()
+        if points.shape[-1] == 2:
+            points = np.column_stack([points, np.zeros(len(points))])
     try:
-        viewer.display(q, ghosts=command.future_shapes)
-    except TypeError:
-        viewer.display(q)
-    except Exception as error:  # a viewer never stops a simulation
+        viewer.display(q, t=t, ghosts=command.future_shapes, window=points)
+    except Exception as error:  # the viewer warns and goes headless by itself; belt and braces
         warnings.warn(f"viewer failed ({error}); going on without it", stacklevel=3)

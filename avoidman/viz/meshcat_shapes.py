@@ -281,7 +281,7 @@ def rounded_box_mesh(
 def _rounded_grid(half: float, radius: float, segments: int) -> np.ndarray:
     outer = half + radius
     ramp = np.linspace(half, outer, segments + 1)
-    return np.concatenate([-ramp[::-1], [h for h in (0.0,) if half > 0], ramp])
+    return np.concatenate([-ramp[::-1], ramp])
 
 
 def offset_outline(signed_distance, bounds, distance: float, resolution: int = 160) -> np.ndarray:

@@ -1,0 +1,113 @@
+"""``avoidman view``: one shape of a robot with its avoidance ellipsoids in the meshcat viewer."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "view",
+        help="show one shape and its avoidance ellipsoids in the browser (meshcat)",
+        description=(
+            "Start a meshcat server on 127.0.0.1, print its URL and show ROBOT at --q with the "
+            "avoidance ellipsoid at every link tip (green: complete, magenta: partial). From "
+            "another machine, open it through an SSH tunnel: ssh -L 7000:127.0.0.1:7000 HOST."
+        ),
+    )
+    parser.add_argument(
+        "robot", metavar="ROBOT", help="bundled name, example-robot-data name or URDF path"
+    )
+    parser.add_argument(
+        "--q",
+        required=True,
+        nargs="+",
+        metavar="Q",
+        help="joint values, n numbers (spaces or commas), radians unless --deg",
+    )
+    parser.add_argument("--deg", action="store_true", help="--q is in degrees")
+    parser.add_argument(
+        "--no-ellipsoids", action="store_true", help="do not draw the avoidance ellipsoids"
+    )
+    parser.add_argument(
+        "--manipulability",
+        action="store_true",
+        help="also draw the manipulability ellipsoids of J_i",
+    )
+    parser.add_argument(
+        "--scale", type=float, default=1.0, help="drawn length per unit singular value (default 1)"
+    )
+    parser.add_argument(
+        "--port", type=int, default=None, help="first web port to try (default 7000)"
+    )
+    parser.add_argument(
+        "--export-html", metavar="FILE", help="also write a self-contained HTML file"
+    )
+    parser.add_argument(
+        "--hold",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="keep serving this long, then exit (default: until Ctrl-C)",
+    )
+    parser.add_argument("--open", action="store_true", help="open the URL in the default browser")
+    parser.set_defaults(handler=run)
+
+
+def parse_q(values: list[str], n: int, degrees: bool) -> np.ndarray:
+    """Joint values from the command line ("0.1 0.2" or "0.1,0.2"), in radians.
+
+    Raises:
+        ValueError: not numbers, or not n of them.
+    """
+    parts = [p for v in values for p in v.replace(",", " ").split()]
+    try:
+        q = np.array([float(p) for p in parts])
+    except ValueError:
+        raise ValueError(f"--q must be numbers, got {' '.join(values)!r}") from None
+    if q.shape != (n,):
+        raise ValueError(f"--q needs {n} joint values for this robot, got {q.size}")
+    return np.radians(q) if degrees else q
+
+
+def run(args) -> int:
+    from ..kinematics import load_robot
+    from ..viz.meshcat_viewer import Viewer
+
+    if args.hold is not None and (not math.isfinite(args.hold) or args.hold < 0):
+        raise ValueError(f"--hold must be a number of seconds >= 0, got {args.hold}")
+    robot = load_robot(args.robot)
+    q = parse_q(args.q, robot.n, args.deg)
+    viewer = Viewer(
+        robot,
+        port=args.port,
+        open_browser=args.open,
+        ellipsoid_scale=args.scale,
+        show_ellipsoids=not args.no_ellipsoids,
+        show_manipulability=args.manipulability,
+    )
+    try:
+        viewer.display(q, force=True)
+        if args.export_html:
+            print(f"wrote {viewer.export_html(args.export_html)}")
+        if not viewer.live:
+            return 0 if args.export_html else 1
+        _hold(args.hold)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
+    return 0
+
+
+def _hold(seconds: float | None) -> None:
+    if seconds is None:
+        print("serving; press Ctrl-C to stop", flush=True)
+        while True:
+            time.sleep(3600)
+    deadline = time.monotonic() + seconds
+    while (remaining := deadline - time.monotonic()) > 0:
+        time.sleep(min(remaining, 0.5))
