@@ -36,8 +36,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..scenario import load_scenario
-    from ..sim.loop import simulate
-    from .simulate import controller_hints, make_controller, write_figures
+    from .simulate import controller_hints, make_controller, run_scenario, write_figures
 
     scenario_name, controller_name = DEMOS[args.which]
     scenario = load_scenario(scenario_name)
@@ -45,18 +44,7 @@ def run(args) -> int:
     out = Path(args.out)
     viewer = _viewer(scenario, live=args.viewer)
     viewer.start_recording(fps=30)
-    log = simulate(
-        scenario.robot,
-        scenario.path,
-        controller,
-        scene=scenario.scene,
-        duration=args.duration if args.duration is not None else scenario.duration,
-        index_kwargs=scenario.index_kwargs,
-        seed=args.seed,
-        viewer=viewer,
-        progress=not args.quiet,
-        scenario_name=scenario.name,
-    )
+    log = run_scenario(scenario, controller, args, viewer)
     viewer.stop_recording()
     log.save(out)
     figures = write_figures(scenario, log, out)

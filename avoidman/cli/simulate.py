@@ -77,9 +77,27 @@ def write_figures(scenario, log, out: Path) -> list[Path]:
     return figures
 
 
+def run_scenario(scenario, controller, args, viewer=None):
+    """``simulate`` on a loaded scenario with the command-line options both commands share."""
+    from ..sim.loop import simulate
+
+    return simulate(
+        scenario.robot,
+        scenario.path,
+        controller,
+        scene=scenario.scene,
+        duration=args.duration if args.duration is not None else scenario.duration,
+        index_kwargs=scenario.index_kwargs,
+        seed=args.seed,
+        stop_on_collision=getattr(args, "stop_on_collision", False),
+        viewer=viewer,
+        progress=not args.quiet,
+        scenario_name=scenario.name,
+    )
+
+
 def run(args) -> int:
     from ..scenario import load_scenario
-    from ..sim.loop import simulate
 
     scenario = load_scenario(args.scenario)
     controller = make_controller(args.controller, controller_hints(scenario))
@@ -89,19 +107,7 @@ def run(args) -> int:
 
         viewer = Viewer(scenario.robot)
         viewer.show_scene(scenario.scene)
-    log = simulate(
-        scenario.robot,
-        scenario.path,
-        controller,
-        scene=scenario.scene,
-        duration=args.duration if args.duration is not None else scenario.duration,
-        index_kwargs=scenario.index_kwargs,
-        seed=args.seed,
-        stop_on_collision=args.stop_on_collision,
-        viewer=viewer,
-        progress=not args.quiet,
-        scenario_name=scenario.name,
-    )
+    log = run_scenario(scenario, controller, args, viewer)
     out = log.save(args.out)
     figures = write_figures(scenario, log, out)
     summary = log.summary()
