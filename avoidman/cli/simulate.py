@@ -33,8 +33,7 @@ def make_controller(name: str, hints=None):
     from ..control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
 
     hints = dict(hints or {})
-    kv = hints.get("kv", None)
-    extra = {} if kv is None else {"kv": kv}
+    extra = {key: hints[key] for key in ("kv", "population") if key in hints}
     if name == "none":
         return NoPreview()
     if name == "single":
@@ -51,12 +50,8 @@ def make_controller(name: str, hints=None):
 
 
 def controller_hints(scenario) -> dict:
-    """The scenario's ``[controller]`` table, with the key names the controllers use."""
-    hints = dict(scenario.controller)
-    renamed = {}
-    for key, value in hints.items():
-        renamed[{"kv": "kv"}.get(key, key)] = value
-    return renamed
+    """The scenario's validated ``[controller]`` table (empty when it has none)."""
+    return dict(scenario.controller)
 
 
 def write_figures(scenario, log, out: Path) -> list[Path]:
@@ -81,6 +76,10 @@ def run_scenario(scenario, controller, args, viewer=None):
     """``simulate`` on a loaded scenario with the command-line options both commands share."""
     from ..sim.loop import simulate
 
+    hints = controller_hints(scenario)
+    timing = {"dt": 1.0 / hints["rate"]} if "rate" in hints else {}
+    if "kp" in hints:
+        timing["kp"] = hints["kp"]
     return simulate(
         scenario.robot,
         scenario.path,
@@ -93,6 +92,7 @@ def run_scenario(scenario, controller, args, viewer=None):
         viewer=viewer,
         progress=not args.quiet,
         scenario_name=scenario.name,
+        **timing,
     )
 
 
