@@ -4,6 +4,7 @@ from .analysis import AvoidanceAnalysis, SingularityWarning, analyze, plural
 from .indices import amsi, amsip, link_measures, manipulability, potential, singular_value_sum
 from .kinematics import Robot, available_robots, load_robot
 from .nullspace import Ellipsoid
+from .optimize import OneStepGA, Parametrization, distribution_map
 from .scenario import Scenario, ScenarioError, available_scenarios, load_scenario
 
 __version__ = "0.1.0"
@@ -11,6 +12,8 @@ __version__ = "0.1.0"
 __all__ = [
     "AvoidanceAnalysis",
     "Ellipsoid",
+    "OneStepGA",
+    "Parametrization",
     "Robot",
     "Scenario",
     "ScenarioError",
@@ -21,6 +24,7 @@ __all__ = [
     "analyze",
     "available_robots",
     "available_scenarios",
+    "distribution_map",
     "link_measures",
     "load_robot",
     "load_scenario",

@@ -9,6 +9,7 @@ import numpy as np
 
 from .._validation import as_float_array, check_finite
 from ..kinematics import Robot
+from ..nullspace import DEFAULT_RTOL
 from .parametrization import Parametrization
 from .planar_ik import wrap_angle
 
@@ -78,7 +79,8 @@ class OneStepGA:
        with angle differences taken the short way round for unlimited joints; ``"uniform"`` takes
        each gene from either parent; ``"none"`` copies the first parent.
     4. **Mutation**: each gene mutates with probability ``mutation_rate`` by a Gaussian step whose
-       standard deviation is drawn log-uniformly in [``mutation_scale`` / 100, ``mutation_scale``]
+       standard deviation is drawn log-uniformly in
+       [``mutation_scale`` / ``mutation_spread``, ``mutation_scale``]
        (radians; metres for prismatic joints), so the same operator makes both the large jumps
        that explore and the small ones that refine.
     5. **Immigrants**: ``immigrants`` individuals are drawn at random each generation (diversity
@@ -104,7 +106,9 @@ class OneStepGA:
         population: individuals per population (≥ 2).
         elite: individuals kept unchanged (0 ≤ elite < population).
         seed: RNG seed (an int), or ``None`` for fresh entropy.
-        parametrization: genes → configurations; default ``Parametrization(robot, restarts=1)``.
+        parametrization: genes → configurations; default ``Parametrization(robot, max_iterations=8,
+            restarts=0)``: a bounded Newton budget per period; an individual whose IK does not
+            converge within it is unfit for this generation.
         fitness_kwargs: keyword arguments of the named index, e.g. ``{"length_unit": 0.01}``.
         tournament: tournament size (≥ 1).
         crossover: ``"blend"``, ``"uniform"`` or ``"none"``.
@@ -112,10 +116,12 @@ class OneStepGA:
         blend: α of the blend crossover.
         mutation_rate: per-gene mutation probability.
         mutation_scale: largest mutation standard deviation.
+        mutation_spread: ratio of the largest to the smallest mutation standard deviation.
         immigrants: random individuals per generation.
         unfit_margin: see above (``None``: the default for the fitness).
         initial_q: (k, n) or (n,) configurations whose genes replace the first k random
-            individuals of every new population (e.g. the arm's present shape).
+            individuals of every new population, with themselves as IK warm starts (e.g. the
+            arm's present shape).
 
     Raises:
         ValueError: population < 2, elite ≥ population, elite + immigrants > population, an
@@ -134,13 +140,14 @@ class OneStepGA:
         parametrization: Parametrization | None = None,
         fitness_kwargs: Mapping | None = None,
         *,
-        tournament: int = 2,
+        tournament: int = 3,
         crossover: str = "blend",
         crossover_rate: float = 0.9,
         blend: float = 0.3,
         mutation_rate: float = 0.5,
-        mutation_scale: float = 0.5,
-        immigrants: int = 1,
+        mutation_scale: float = 2.0,
+        mutation_spread: float = 100.0,
+        immigrants: int = 2,
         unfit_margin: float | None = None,
         initial_q=None,
     ) -> None:
@@ -171,12 +178,15 @@ class OneStepGA:
         self.mutation_rate = _probability(mutation_rate, "mutation_rate")
         self.blend = _non_negative(blend, "blend")
         self.mutation_scale = _non_negative(mutation_scale, "mutation_scale")
+        self.mutation_spread = _non_negative(mutation_spread, "mutation_spread")
+        if self.mutation_spread < 1.0:
+            raise ValueError(f"mutation_spread must be at least 1, got {mutation_spread!r}")
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
             raise ValueError(f"seed must be an int or None, got {seed!r}")
         self.seed = None if seed is None else int(seed)
 
         if parametrization is None:
-            parametrization = Parametrization(robot, restarts=1)
+            parametrization = Parametrization(robot, max_iterations=8, restarts=0)
         elif not isinstance(parametrization, Parametrization):
             raise ValueError(
                 f"parametrization must be a Parametrization, got {type(parametrization).__name__}"
@@ -186,16 +196,16 @@ class OneStepGA:
         self.parametrization = parametrization
         self.fitness_kwargs = dict(fitness_kwargs or {})
         self.fitness_name, self._fitness = _fitness_function(
-            robot, fitness, scene, self.fitness_kwargs
+            robot, fitness, scene, self.fitness_kwargs, parametrization
         )
         self.scene = scene
+        self._named = not callable(fitness)
         if unfit_margin is None:
             unfit_margin = 0.0 if self.fitness_name == "amsi" else 1.0
         self.unfit_margin = _non_negative(unfit_margin, "unfit_margin")
-        self._initial_genes = None
+        self._initial_q = None
         if initial_q is not None:
-            genes = np.atleast_2d(parametrization.genes_of(initial_q))
-            self._initial_genes = parametrization.normalize_genes(genes)[: self.population]
+            self._initial_q = np.atleast_2d(robot.check_q(initial_q))[: self.population].copy()
         self._slots: list[_Slot] = []
 
     def __repr__(self) -> str:
@@ -237,14 +247,21 @@ class OneStepGA:
         rng = np.random.default_rng(None if self.seed is None else self.seed + k)
         par = self.parametrization
         genes = par.random_genes(self.population, rng)
-        if self._initial_genes is not None:
-            genes[: self._initial_genes.shape[0]] = self._initial_genes
         warm = np.full((self.population, self.robot.n), np.nan)
+        if self._initial_q is not None:  # their genes, and themselves as the IK warm starts
+            count = self._initial_q.shape[0]
+            genes[:count] = par.normalize_genes(par.genes_of(self._initial_q))
+            warm[:count] = self._initial_q
         return _Slot(rng=rng, genes=genes, warm=warm)
 
     # ----------------------------------------------------------------- stepping
     def step(self, target) -> GAResult:
         """Run exactly one generation of population slot 0 against ``target``.
+
+        The population evaluated is the one bred by the previous step (the first step evaluates
+        the initial random one). Its best individual is returned; since the elite of every
+        generation is carried over and re-evaluated, at a fixed target this is the best
+        individual found so far.
 
         Args:
             target: (m,) EE task coordinates for this period.
@@ -291,56 +308,73 @@ class OneStepGA:
             self._slots.append(self._new_slot(len(self._slots)))
         slots = self._slots[:count]
         size = self.population
-        genes = np.concatenate([s.genes for s in slots])
-        warm = np.concatenate([s.warm for s in slots])
-        rows = np.repeat(targets, size, axis=0)
-        q, ok, fitness, branch = self.evaluate(genes, rows, warm)
+        if count == 1:
+            genes, warm, rows = slots[0].genes, slots[0].warm, targets[0]
+        else:
+            genes = np.concatenate([s.genes for s in slots])
+            warm = np.concatenate([s.warm for s in slots])
+            rows = np.repeat(targets, size, axis=0)
+        q, ok, fitness, branch = self._evaluate(genes, rows, warm)
         results = []
         for k, slot in enumerate(slots):
             part = slice(k * size, (k + 1) * size)
-            results.append(
-                self._breed(slot, targets[k], q[part], ok[part], fitness[part], branch[part])
-            )
+            f = self._apply_floor(fitness[part], ok[part])
+            results.append(self._breed(slot, targets[k], q[part], ok[part], f, branch[part]))
         return results
 
     def evaluate(
         self, genes: np.ndarray, targets: np.ndarray, warm: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Decode and score a batch of genes (the GA's inner evaluation, public for benchmarks).
+        """Decode and score a batch of genes as one generation does (public for benchmarks).
 
         Args:
-            genes: (B, n − m).
+            genes: (B, n − m) genes within their ranges.
             targets: (m,) or (B, m).
             warm: (B, n) IK warm starts (NaN rows start cold).
 
         Returns:
-            ``(q, ok, fitness, branch)``: (B, n), (B,) bool, (B,) with the unfit value applied,
-            (B,) ints (0 for Newton).
+            ``(q, ok, fitness, branch)``: (B, n), (B,) bool, (B,) with the unfit value applied
+            over this batch, (B,) ints (0 for Newton).
         """
+        genes = np.atleast_2d(as_float_array(genes, "genes"))
+        targets = as_float_array(targets, "targets")
+        q, ok, fitness, branch = self._evaluate(genes, targets, warm)
+        return q, ok, self._apply_floor(fitness, ok), branch
+
+    def _evaluate(self, genes, targets, warm):
+        """Decode with every branch to try, score the feasible rows; −inf where unfit."""
         par = self.parametrization
         batch = genes.shape[0]
-        best_q = np.full((batch, self.robot.n), np.nan)
-        best_ok = np.zeros(batch, dtype=bool)
-        best_f = np.full(batch, -np.inf)
-        best_branch = np.zeros(batch, dtype=int)
+        best = None
         for b in par.branches:
-            q, ok = par.decode(genes, targets, warm_start=warm, branch=b)
+            q, ok, tips, jacobians = par.decode_kinematics(genes, targets, warm, b)
             f = np.full(batch, -np.inf)
             if ok.any():
-                values = self._call_fitness(q[ok])
-                f[ok] = np.where(np.isfinite(values), values, -np.inf)
-            better = f > best_f
-            best_q[better], best_ok[better], best_f[better] = q[better], ok[better], f[better]
-            best_branch[better] = 0 if b is None else b
-        best_ok &= np.isfinite(best_f)
-        floor = -self.unfit_margin
-        if best_ok.any():
-            floor = min(0.0, float(best_f[best_ok].min())) - self.unfit_margin
-        best_f[~best_ok] = floor
-        return best_q, best_ok, best_f, best_branch
+                f[ok] = self._call_fitness(q[ok], tips, jacobians)
+            if best is None:
+                best = [q, ok, f, np.full(batch, 0 if b is None else b)]
+            else:
+                better = f > best[2]
+                for k, new in enumerate((q, ok, f)):
+                    best[k][better] = new[better]
+                best[3][better] = b
+        q, ok, f, branch = best
+        ok &= np.isfinite(f)
+        return q, ok, f, branch
 
-    def _call_fitness(self, q: np.ndarray) -> np.ndarray:
-        values = np.asarray(self._fitness(q), dtype=float)
+    def _apply_floor(self, fitness: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        if ok.all():
+            return fitness
+        feasible = fitness[ok]
+        floor = (min(0.0, float(feasible.min())) if feasible.size else 0.0) - self.unfit_margin
+        return np.where(ok, fitness, floor)
+
+    def _call_fitness(self, q: np.ndarray, tips: np.ndarray, jacobians: np.ndarray) -> np.ndarray:
+        if self._named:
+            values = self._fitness(q, tips, jacobians)
+        else:
+            values = self._fitness(q)
+        values = np.asarray(values, dtype=float)
         if values.shape != (q.shape[0],):
             raise ValueError(
                 f"the fitness must return one value per configuration, shape ({q.shape[0]},), "
@@ -371,34 +405,41 @@ class OneStepGA:
         size, width = genes.shape
         elite = np.argsort(-fitness, kind="stable")[: self.elite]
         count = size - self.elite - self.immigrants
-        first = self._tournament(rng, fitness, count)
-        second = self._tournament(rng, fitness, count)
-        children = genes[first].copy()
-        crossing = rng.random(count) < self.crossover_rate
+        entrants = rng.integers(0, size, size=(2 * count, self.tournament))
+        winners = entrants[np.arange(2 * count), np.argmax(fitness[entrants], axis=1)]
+        first, second = winners[:count], winners[count:]
+        # one draw for every uniform variate of the generation: crossing, blend/uniform
+        # choice, mutation flag, log10 of the mutation scale
+        uniform = rng.random((count, 3 * width + 1))
+        crossing = uniform[:, :1] < self.crossover_rate
+        children = genes[first]
         if self.crossover == "blend":
-            difference = genes[second] - genes[first]
+            difference = genes[second] - children
             difference = np.where(par.gene_wraps, wrap_angle(difference), difference)
-            u = rng.uniform(-self.blend, 1.0 + self.blend, size=(count, width))
-            children = np.where(crossing[:, None], children + u * difference, children)
+            u = uniform[:, 1 : width + 1] * (1.0 + 2.0 * self.blend) - self.blend
+            children = np.where(crossing, children + u * difference, children)
         elif self.crossover == "uniform":
-            take = rng.random((count, width)) < 0.5
-            children = np.where(crossing[:, None] & take, genes[second], children)
-        mutate = rng.random((count, width)) < self.mutation_rate
-        scale = self.mutation_scale * 10.0 ** rng.uniform(-2.0, 0.0, size=(count, width))
+            take = crossing & (uniform[:, 1 : width + 1] < 0.5)
+            children = np.where(take, genes[second], children)
+        mutate = uniform[:, width + 1 : 2 * width + 1] < self.mutation_rate
+        scale = self.mutation_scale * self.mutation_spread ** (-uniform[:, 2 * width + 1 :])
         children = children + mutate * scale * rng.standard_normal((count, width))
-        immigrants = par.random_genes(self.immigrants, rng)
-        new_genes = par.normalize_genes(np.concatenate([genes[elite], children, immigrants]))
-        nan = np.full((self.immigrants, q.shape[1]), np.nan)
-        new_warm = np.concatenate([q[elite], q[first], nan])
-        return new_genes, new_warm
-
-    def _tournament(self, rng, fitness: np.ndarray, count: int) -> np.ndarray:
-        entrants = rng.integers(0, fitness.size, size=(count, self.tournament))
-        winner = np.argmax(fitness[entrants], axis=1)
-        return entrants[np.arange(count), winner]
+        parts = [genes[elite], children]
+        warm = [q[elite], q[first]]
+        if self.immigrants:
+            parts.append(par.random_genes(self.immigrants, rng))
+            warm.append(np.full((self.immigrants, q.shape[1]), np.nan))
+        return par.normalize_genes(np.concatenate(parts)), np.concatenate(warm)
 
 
-def _fitness_function(robot, fitness, scene, kwargs):
+#: keyword arguments of the array forms of the indices (others go through the robot forms).
+_ARRAY_KWARGS = {
+    "amsi": frozenset({"weights", "length_unit", "strict", "rtol"}),
+    "amsip": frozenset({"ke", "ku", "weights", "length_unit", "strict", "rtol"}),
+}
+
+
+def _fitness_function(robot, fitness, scene, kwargs, parametrization):
     if callable(fitness):
         return getattr(fitness, "__name__", "callable"), fitness
     if not isinstance(fitness, str) or fitness not in FITNESS_NAMES:
@@ -408,11 +449,50 @@ def _fitness_function(robot, fitness, scene, kwargs):
         )
     if fitness == "amsip" and scene is None:
         raise ValueError("fitness 'amsip' needs a scene (the working object and its shells)")
-    from .. import indices  # noqa: PLC0415 - indices depends on nothing here; keeps import light
+    from .. import indices  # lazy: indices does not depend on optimize, nor the reverse at import
 
+    array_form = set(kwargs) <= _ARRAY_KWARGS[fitness]
+    q0 = np.zeros((1, robot.n))
+    tips0, jacobians0 = parametrization.kinematics(q0)
+    if not array_form:  # e.g. a target or target_tolerance: the robot forms take them
+        if fitness == "amsi":
+
+            def function(q, tips, jacobians):
+                return indices.amsi(robot, q, **kwargs)
+
+        else:
+
+            def function(q, tips, jacobians):
+                return indices.amsip(robot, q, scene, **kwargs)
+
+        function(q0, tips0, jacobians0)  # bad keywords fail here, not mid-run
+        return fitness, function
+
+    # The array layer of the indices (the one the maps use), with the keywords validated once
+    # here by the public array form; the Jacobians come from the parametrization (in closed form
+    # for planar arms).
+    from ..indices._common import check_weights
+    from ..indices.amsi import _amsi
+    from ..indices.amsip import _amsip
+
+    weights = check_weights(kwargs.get("weights"), robot.n)
+    unit = float(kwargs.get("length_unit", 1.0))
+    strict = bool(kwargs.get("strict", False))
+    rtol = float(kwargs.get("rtol", DEFAULT_RTOL))
     if fitness == "amsi":
-        return "amsi", lambda q: indices.amsi(robot, q, **kwargs)
-    return "amsip", lambda q: indices.amsip(robot, q, scene, **kwargs)
+        indices.amsi_from_jacobians(jacobians0, **kwargs)  # validates the keywords
+
+        def function(q, tips, jacobians):
+            return _amsi(jacobians, weights, unit, strict, rtol)
+
+    else:
+        indices.amsip_from_kinematics(tips0, jacobians0, scene, **kwargs)
+        ke, ku = float(kwargs.get("ke", 1.0)), float(kwargs.get("ku", 1.0))
+
+        def function(q, tips, jacobians):
+            return _amsip(tips, jacobians, scene, ke, ku, weights, unit, strict, rtol)
+
+    return fitness, function
 
 
 def _count(value, name: str) -> int:
@@ -435,3 +515,72 @@ def _non_negative(value, name: str) -> float:
     if not np.isfinite(number) or number < 0:
         raise ValueError(f"{name} must be a finite non-negative number, got {value!r}")
     return number
+
+
+def local_search(
+    parametrization: Parametrization,
+    fitness: Callable[[np.ndarray], np.ndarray],
+    genes,
+    target,
+    *,
+    branch: int | None = None,
+    step: float = 0.05,
+    min_step: float = 1e-8,
+    max_iterations: int = 1000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Polish gene vectors by a batched compass search (a local maximum of the fitness).
+
+    From each start, the 2(n − m) points ``g ± h e_k`` are evaluated; the best one is taken if it
+    improves the fitness, otherwise the step h is halved, until ``h < min_step``. Used to refine
+    a grid optimum (whose resolution is the grid step) or a GA result, for reference values.
+
+    Args:
+        parametrization: genes → configurations.
+        fitness: ``f(Q (B, n)) -> (B,)``.
+        genes: (K, n − m) or (n − m,) starts.
+        target: (m,) EE target.
+        branch: the closed-form branch to stay on (required for ``branch="best"``
+            parametrizations).
+        step: initial step h (radians).
+        min_step: final step.
+        max_iterations: bound on the iterations.
+
+    Returns:
+        ``(genes, values, q)``: (K, n − m), (K,) and (K, n) — for one start, without the K axis.
+        A start whose own genes are infeasible keeps the value −inf.
+    """
+    genes = as_float_array(genes, "genes")
+    single = genes.ndim == 1
+    genes = parametrization.normalize_genes(np.atleast_2d(genes).copy())
+    count, width = genes.shape
+    directions = np.concatenate([np.eye(width), -np.eye(width)])
+
+    def evaluate(candidates, warm):
+        q, ok = parametrization.decode(candidates, target, warm_start=warm, branch=branch)
+        values = np.full(candidates.shape[0], -np.inf)
+        if ok.any():
+            values[ok] = np.asarray(fitness(q[ok]), dtype=float)
+        return q, np.where(np.isfinite(values), values, -np.inf)
+
+    q, values = evaluate(genes, None)
+    h = np.full(count, float(step))
+    for _ in range(int(max_iterations)):
+        active = np.flatnonzero((h >= min_step) & np.isfinite(values))
+        if active.size == 0:
+            break
+        trial = genes[active, None, :] + h[active, None, None] * directions
+        trial = parametrization.normalize_genes(trial.reshape(-1, width))
+        warm = np.repeat(q[active], directions.shape[0], axis=0)
+        q_trial, f_trial = evaluate(trial, warm)
+        f_trial = f_trial.reshape(active.size, -1)
+        pick = np.argmax(f_trial, axis=1)
+        gain = f_trial[np.arange(active.size), pick] > values[active]
+        rows = active[gain]
+        chosen = pick[gain] + np.flatnonzero(gain) * directions.shape[0]
+        genes[rows] = trial[chosen]
+        values[rows] = f_trial.reshape(-1)[chosen]
+        q[rows] = q_trial[chosen]
+        h[active[~gain]] *= 0.5
+    if single:
+        return genes[0], values[0], q[0]
+    return genes, values, q

@@ -35,15 +35,18 @@ class NewtonIK:
     what makes a batched Newton solve of a GA population cheap.
 
     Starts: the given warm start of a row (if finite), else the best (lowest initial error) of
-    ``restarts + 1`` seeded random starts; a row that fails is retried from the next-best seeded
-    starts, at most ``restarts`` times. Bounded work, no exceptions.
+    ``starts`` seeded random starts; a row that fails is retried from the next-best seeded
+    starts, at most ``restarts`` times. A row stops early once it has converged, or when it has
+    stalled (its squared error fell by less than 10 % over the last four iterations). Bounded
+    work, no exceptions.
 
     Args:
         robot: the arm (position task: rows of the EE's linear velocity only).
         ik_index: 0-based IK joints (m of them), each moving the EE.
         tolerance: EE position tolerance (metres).
         max_iterations: iterations per start.
-        restarts: extra starts for rows that fail.
+        starts: seeded random starts ranked for cold rows (≥ 1).
+        restarts: extra starts for rows that fail (at most ``starts``).
         seed: seed of the random starts.
         max_step: cap of ‖Δq_K‖ per iteration.
         bias: w̄ of the damping, in units of the arm's reach squared.
@@ -59,10 +62,11 @@ class NewtonIK:
         *,
         tolerance: float = 1e-10,
         max_iterations: int = 30,
-        restarts: int = 8,
+        starts: int = 8,
+        restarts: int = 7,
         seed: int = 0,
         max_step: float = 0.5,
-        bias: float = 1e-4,
+        bias: float = 1e-6,
     ) -> None:
         if np.any(robot.task_rows > 2):
             raise ValueError(
@@ -76,7 +80,12 @@ class NewtonIK:
         self.rows = robot.task_rows
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
-        self.restarts = int(restarts)
+        if int(starts) < 1 or int(restarts) < 0 or int(max_iterations) < 1:
+            raise ValueError(
+                f"need starts ≥ 1, restarts ≥ 0 and max_iterations ≥ 1, got {starts}, "
+                f"{restarts}, {max_iterations}"
+            )
+        self.restarts = min(int(restarts), int(starts))
         self.max_step = float(max_step)
         self._ee_parent = int(chain.tip_parent[-1])
         self._ee_offset = chain.tip_offset[-1]
@@ -101,7 +110,7 @@ class NewtonIK:
         rng = np.random.default_rng(seed)
         low = np.where(np.isfinite(self.lower), self.lower, -np.pi)
         high = np.where(np.isfinite(self.upper), self.upper, np.pi)
-        self.starts = rng.uniform(low, high, size=(self.restarts + 1, self.m))
+        self.starts = rng.uniform(low, high, size=(int(starts), self.m))
         #: iterations of the last :meth:`solve` (summed over starts) and rows that needed restarts.
         self.last_iterations = 0
         self.last_restarted = 0

@@ -10,7 +10,7 @@ from .._validation import as_float_array, check_finite, check_links, check_posit
 from ..kinematics import Robot
 from ..nullspace import rank_tolerance, singular_values, velocity_scale
 from .newton_ik import NewtonIK
-from .planar_ik import planar_ik, wrap_angle
+from .planar_ik import wrap_angle
 
 #: Branch choices: +1 / -1 pick the sign of the last joint of a closed-form planar pair;
 #: ``"best"`` lets the caller (the GA) try both and keep the fitter one.
@@ -54,7 +54,9 @@ class Parametrization:
         method: ``"closed_form"``, ``"newton"`` or ``None`` (closed form where it applies).
         tolerance: EE position tolerance of a solution, metres.
         max_iterations: Newton iterations per start.
-        restarts: further Newton starts (seeded, deterministic) for rows that fail from the first.
+        starts: seeded random Newton starts; a row without a warm start begins from the one
+            with the lowest initial error.
+        restarts: further Newton starts (the next-best seeded ones) for rows that fail.
         rank_samples: random configurations at which the IK sub-Jacobian rank is checked.
         seed: seed of those samples and of the restart starts.
 
@@ -75,7 +77,8 @@ class Parametrization:
         method: str | None = None,
         tolerance: float = 1e-10,
         max_iterations: int = 30,
-        restarts: int = 8,
+        starts: int = 8,
+        restarts: int = 7,
         rank_samples: int = 16,
         seed: int = 0,
     ) -> None:
@@ -86,19 +89,19 @@ class Parametrization:
         if method not in (None, "closed_form", "newton"):
             raise ValueError(f"method must be 'closed_form', 'newton' or None, got {method!r}")
         self.robot = robot
-        n, m = robot.n, robot.m
+        n = robot.n
         self.tolerance = check_positive(tolerance, "tolerance")
         lengths = robot.planar_lengths
         closed_form_possible = lengths is not None and robot.task == "xy"
 
         free, ik = _joint_sets(robot, free_joints, ik_joints)
-        if ik is None:
-            ik = (n - 1, n) if closed_form_possible else _greedy_ik_joints(robot, rank_samples, seed)
-            if free is None:
-                free = tuple(j for j in range(1, n + 1) if j not in ik)
-            elif set(free) & set(ik):
-                ik = tuple(j for j in range(1, n + 1) if j not in free)
-        elif free is None:
+        if ik is None and free is not None:
+            ik = tuple(j for j in range(1, n + 1) if j not in free)
+        elif ik is None:
+            ik = (
+                (n - 1, n) if closed_form_possible else _greedy_ik_joints(robot, rank_samples, seed)
+            )
+        if free is None:
             free = tuple(j for j in range(1, n + 1) if j not in ik)
         self.free_joints: tuple[int, ...] = tuple(free)
         self.ik_joints: tuple[int, ...] = tuple(ik)
@@ -119,13 +122,19 @@ class Parametrization:
             raise ValueError("branch='best' applies to the closed form only; Newton has no branch")
         self.branch = branch
         self._lengths = lengths
-        self._base = robot.chain.placement_translation[0, :2].copy() if lengths is not None else None
+        self._base = robot.chain.placement_translation[0].copy()
+        self._planar_closed_form = method == "closed_form"
+        if self._planar_closed_form:
+            below = np.arange(n)[None, :] <= np.arange(n)[:, None]  # (i, k): column k moves tip i
+            self._planar_mask = below.astype(float)
 
         self.gene_lower = robot.lower[self.free_index].copy()
         self.gene_upper = robot.upper[self.free_index].copy()
         #: genes that wrap around (unlimited revolute joints); the others are clipped.
         self.gene_wraps = robot.chain.revolute[self.free_index] & ~np.isfinite(self.gene_lower)
-        self._revolute_unlimited = robot.chain.revolute & ~np.isfinite(robot.lower)
+        self._draw_lower = np.where(np.isfinite(self.gene_lower), self.gene_lower, -np.pi)
+        self._draw_upper = np.where(np.isfinite(self.gene_upper), self.gene_upper, np.pi)
+        self._limited = bool(np.any(np.isfinite(robot.lower) | np.isfinite(robot.upper)))
 
         if method == "newton":
             self._check_rank(rank_samples, seed)
@@ -134,6 +143,7 @@ class Parametrization:
                 self.ik_index,
                 tolerance=self.tolerance,
                 max_iterations=max_iterations,
+                starts=starts,
                 restarts=restarts,
                 seed=seed,
             )
@@ -170,19 +180,90 @@ class Parametrization:
     # ----------------------------------------------------------------- genes
     def random_genes(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """Genes drawn uniformly within the free joints' limits ([-π, π) where unlimited)."""
-        lower = np.where(np.isfinite(self.gene_lower), self.gene_lower, -np.pi)
-        upper = np.where(np.isfinite(self.gene_upper), self.gene_upper, np.pi)
-        return rng.uniform(lower, upper, size=(int(count), self.n_genes))
+        return rng.uniform(self._draw_lower, self._draw_upper, size=(int(count), self.n_genes))
 
     def normalize_genes(self, genes: np.ndarray) -> np.ndarray:
         """Genes wrapped into [-π, π) for unlimited revolute joints, clipped into limits otherwise."""
-        wrapped = np.where(self.gene_wraps, wrap_angle(genes), genes)
+        outside = self.gene_wraps & ((genes < -np.pi) | (genes >= np.pi))
+        wrapped = np.where(outside, wrap_angle(genes), genes)  # in-range genes stay bit-exact
         return np.clip(wrapped, self.gene_lower, self.gene_upper)
 
     def genes_of(self, q) -> np.ndarray:
         """The genes of configurations q (..., n): their free-joint values."""
         q = self.robot.check_q(q)
         return q[..., self.free_index].copy()
+
+    # ----------------------------------------------------------------- kinematics
+    def kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tips and task Jacobians of decoded (finite) configurations, as
+        :meth:`Robot.kinematics`; in closed form for closed-form planar arms.
+
+        .. math::
+
+            p_k = \\sum_{j \\le k} l_j e^{\\mathrm i \\theta_j},\\qquad
+            J_i[:, k] = \\hat z \\times (p_i - p_{k-1}) = (-(y_i - y_{k-1}),\\ x_i - x_{k-1}),
+            \\quad k \\le i
+
+        Args:
+            q: (B, n) finite configurations (trusted: the GA's inner loop).
+
+        Returns:
+            ``(tips, J)``: (B, n + 1, 3) and (B, n, m, n).
+        """
+        if not self._planar_closed_form:
+            return self.robot.kinematics(q)
+        steps = self._lengths * np.exp(1j * np.cumsum(q, axis=-1))
+        return self._planar_kinematics(np.cumsum(steps, axis=-1))
+
+    def _planar_kinematics(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tips and Jacobians from the link tips p_1..p_n as complex numbers (B, n), base at 0."""
+        batch, n = points.shape
+        chain = np.zeros((batch, n + 1), dtype=complex)
+        chain[:, 1:] = points
+        lever = (chain[:, 1:, None] - chain[:, None, :-1]) * self._planar_mask
+        jacobians = np.empty((batch, n, 2, n))
+        jacobians[:, :, 0, :] = -lever.imag
+        jacobians[:, :, 1, :] = lever.real
+        tips = np.empty((batch, n + 1, 3))
+        tips[..., 0] = chain.real + self._base[0]
+        tips[..., 1] = chain.imag + self._base[1]
+        tips[..., 2] = self._base[2]
+        return tips, jacobians
+
+    def _planar_solve(self, genes: np.ndarray, target: np.ndarray, branch: int):
+        """Closed-form decode: q (B, n), ok (B,), link tips p_1..p_n (B, n) complex.
+
+        The two-link IK of :func:`~avoidman.optimize.planar_ik.two_link_ik` in complex form: with
+        ``d = target − start``, ``cos q_b = (|d|² − l_a² − l_b²) / (2 l_a l_b)`` and
+        ``w = l_a + l_b e^{i q_b}`` (so ``|w| = |d|``), the elbow is ``start + l_a d w̄ / |d|²``.
+        """
+        lengths = self._lengths
+        l_a, l_b = lengths[-2], lengths[-1]
+        batch, free = genes.shape
+        theta = np.cumsum(genes, axis=-1)
+        points = np.empty((batch, free + 2), dtype=complex)
+        np.cumsum(lengths[:-2] * np.exp(1j * theta), axis=-1, out=points[:, :free])
+        start, phi = points[:, free - 1], theta[:, -1]
+        local = target - self._base[:2]
+        goal = local[..., 0] + 1j * local[..., 1]
+        d = goal - start
+        distance2 = d.real * d.real + d.imag * d.imag
+        cos_b = (distance2 - l_a * l_a - l_b * l_b) / (2.0 * l_a * l_b)
+        ok = np.abs(cos_b) <= 1.0
+        cos_b = np.clip(cos_b, -1.0, 1.0)
+        sin_b = branch * np.sqrt(1.0 - cos_b * cos_b)
+        w_conj = (l_a + l_b * cos_b) - 1j * (l_b * sin_b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            direction = np.where(
+                distance2 > 0, d * w_conj / distance2, 1.0
+            )  # two_link_ik: atan2(0, 0) = 0
+        points[:, free] = start + l_a * direction
+        points[:, free + 1] = goal
+        q = np.empty((batch, free + 2))
+        q[:, :free] = genes
+        q[:, free] = wrap_angle(np.arctan2(direction.imag, direction.real) - phi)
+        q[:, free + 1] = wrap_angle(np.arctan2(sin_b, cos_b))
+        return q, ok, points
 
     # ----------------------------------------------------------------- decoding
     def decode(
@@ -220,11 +301,41 @@ class Parametrization:
         genes = np.atleast_2d(genes)
         batch = genes.shape[0]
         target = self._check_target(target, batch)
-        q, ok = self._solve(genes, target, warm_start, branch, batch)
-        self.last_q, self.last_ok = q.copy(), ok.copy()
+        if warm_start is not None:
+            warm_start = as_float_array(warm_start, "warm_start")
+            n = self.robot.n
+            if warm_start.shape == (n,):
+                warm_start = np.broadcast_to(warm_start, (batch, n))
+            if warm_start.shape != (batch, n):
+                raise ValueError(
+                    f"warm_start must have shape ({n},) or ({batch}, {n}), got {warm_start.shape}"
+                )
+        q, ok = self.decode_trusted(genes, target, warm_start, branch)
         if single:
             return q[0], bool(ok[0])
         return q, ok
+
+    def decode_trusted(
+        self, genes: np.ndarray, target: np.ndarray, warm_start=None, branch=None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`decode` without the boundary checks, for validated (B, ·) arrays."""
+        q, ok, _ = self._solve(genes, target, warm_start, branch)
+        return q, ok
+
+    def decode_kinematics(
+        self, genes: np.ndarray, target: np.ndarray, warm_start=None, branch=None
+    ):
+        """:meth:`decode_trusted` plus the tips and Jacobians of the feasible rows (the GA).
+
+        Returns:
+            ``(q, ok, tips, J)``: (B, n), (B,), (k, n + 1, 3), (k, n, m, n) for the k ok rows.
+        """
+        q, ok, points = self._solve(genes, target, warm_start, branch)
+        if points is None:
+            tips, jacobians = self.robot.kinematics(q[ok])
+        else:
+            tips, jacobians = self._planar_kinematics(points[ok])
+        return q, ok, tips, jacobians
 
     def _check_target(self, target, batch: int) -> np.ndarray:
         m = self.robot.m
@@ -236,10 +347,8 @@ class Parametrization:
             )
         return check_finite(target, "target")
 
-    def _solve(self, genes, target, warm_start, branch, batch):
-        n = self.robot.n
-        q = np.empty((batch, n))
-        q[:, self.free_index] = genes
+    def _solve(self, genes, target, warm_start, branch):
+        points = None
         if self.method == "closed_form":
             if branch is None:
                 if self.branch == "best":
@@ -250,29 +359,32 @@ class Parametrization:
                 branch = self.branch
             if branch not in (1, -1):
                 raise ValueError(f"branch must be +1 or -1, got {branch!r}")
-            full, ok = planar_ik(self._lengths, genes, target - self._base, branch)
-            q[:, -2:] = full[:, -2:]
-            q, ok = self._enforce_limits(q, ok)
+            q, ok, points = self._planar_solve(genes, target, branch)
+            if self._limited:
+                q, ok = self._enforce_limits(q, ok)
         else:
-            start = self._warm_start(warm_start, batch)
+            q = np.empty((genes.shape[0], self.robot.n))
+            q[:, self.free_index] = genes
+            start = self._warm_start(warm_start, genes.shape[0])
             q_ik, ok = self.solver.solve(genes, self.free_index, target, start)
             q[:, self.ik_index] = q_ik
-            ok = ok & self._within_limits(q)
-        q[np.ix_(~ok, self.ik_index)] = np.nan
-        return q, ok
+            if self._limited:
+                ok &= self._within_limits(q)
+        if not ok.all():
+            if points is None:
+                q[np.ix_(~ok, self.ik_index)] = np.nan
+            else:
+                q[~ok, -2:] = np.nan
+        if self.method == "newton":
+            self.last_q, self.last_ok = q.copy(), ok.copy()
+        return q, ok, points
 
     def _warm_start(self, warm_start, batch: int) -> np.ndarray | None:
         if warm_start is None:
             if self.last_q is not None and self.last_q.shape[0] == batch:
                 return self.last_q[:, self.ik_index]
             return None
-        warm = as_float_array(warm_start, "warm_start")
-        n = self.robot.n
-        if warm.shape == (n,):
-            warm = np.broadcast_to(warm, (batch, n))
-        if warm.shape != (batch, n):
-            raise ValueError(f"warm_start must have shape ({n},) or ({batch}, {n}), got {warm.shape}")
-        return warm[:, self.ik_index]
+        return warm_start[:, self.ik_index]
 
     def _within_limits(self, q: np.ndarray) -> np.ndarray:
         lower, upper = self.robot.lower, self.robot.upper
@@ -282,15 +394,13 @@ class Parametrization:
     def _enforce_limits(self, q: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Closed-form angles moved by ±2π into the limits where that helps; ok only if inside."""
         lower, upper = self.robot.lower[-2:], self.robot.upper[-2:]
-        if np.all(~np.isfinite(lower)) and np.all(~np.isfinite(upper)):
-            return q, ok
-        pair = q[:, -2:]
-        for shift in (2.0 * np.pi, -2.0 * np.pi):
-            moved = pair + shift
-            with np.errstate(invalid="ignore"):
-                better = ((pair < lower) | (pair > upper)) & (moved >= lower) & (moved <= upper)
-            pair = np.where(better, moved, pair)
-        q[:, -2:] = pair
+        if np.any(np.isfinite(lower) | np.isfinite(upper)):
+            pair = q[:, -2:].copy()
+            for shift in (2.0 * np.pi, -2.0 * np.pi):
+                moved = pair + shift
+                outside = (pair < lower) | (pair > upper)
+                pair = np.where(outside & (moved >= lower) & (moved <= upper), moved, pair)
+            q[:, -2:] = pair
         return q, ok & self._within_limits(q)
 
     # ----------------------------------------------------------------- checks
