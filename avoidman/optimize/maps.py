@@ -16,7 +16,7 @@ from ..indices.amsi import _amsi
 from ..indices.potential import check_scene
 from ..indices.sv_sum import _singular_value_sum
 from ..kinematics import Robot
-from .planar_ik import planar_ik
+from .planar_ik import planar_ik, planar_jacobians_from_tips
 
 #: Index names a map can show, with the keyword arguments each one takes.
 INDEX_OPTIONS = {
@@ -272,29 +272,6 @@ def _chain_points(lengths: np.ndarray, free: np.ndarray) -> np.ndarray:
         if k:
             points[:, k + 1] += points[:, k]
     return points
-
-
-def planar_jacobians_from_tips(tips: np.ndarray) -> np.ndarray:
-    """Position Jacobians J_1 .. J_n of a planar arm from its points (B, n + 1, 2).
-
-    .. math::
-
-        J_i[:, k] = \\hat z \\times (p_i - p_{k-1}) = \\big(-(y_i - y_{k-1}),\\ x_i - x_{k-1}\\big),
-        \\quad k \\le i;\\qquad J_i[:, k] = 0,\\quad k > i
-
-    (joint k sits at the tip p_{k−1} of link k − 1; p_0 is the base).
-
-    Returns:
-        (B, n, 2, n).
-    """
-    batch, points, _ = tips.shape
-    n = points - 1
-    jacobians = np.zeros((batch, n, 2, n))
-    for i in range(1, n + 1):
-        lever = tips[:, i, None, :] - tips[:, :i, :]
-        jacobians[:, i - 1, 0, :i] = -lever[..., 1]
-        jacobians[:, i - 1, 1, :i] = lever[..., 0]
-    return jacobians
 
 
 # ------------------------------------------------------------------------------------ maps

@@ -10,7 +10,7 @@ from .._validation import as_float_array, check_finite, check_links, check_posit
 from ..kinematics import Robot
 from ..nullspace import rank_tolerance, singular_values, velocity_scale
 from .newton_ik import NewtonIK
-from .planar_ik import wrap_angle
+from .planar_ik import planar_jacobians_from_tips, wrap_angle
 
 #: Branch choices: +1 / -1 pick the sign of the last joint of a closed-form planar pair;
 #: ``"best"`` lets the caller (the GA) try both and keep the fitter one.
@@ -124,9 +124,6 @@ class Parametrization:
         self._lengths = lengths
         self._base = robot.chain.placement_translation[0].copy()
         self._planar_closed_form = method == "closed_form"
-        if self._planar_closed_form:
-            below = np.arange(n)[None, :] <= np.arange(n)[:, None]  # (i, k): column k moves tip i
-            self._planar_mask = below.astype(float)
 
         self.gene_lower = robot.lower[self.free_index].copy()
         self.gene_upper = robot.upper[self.free_index].copy()
@@ -218,15 +215,11 @@ class Parametrization:
     def _planar_kinematics(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tips and Jacobians from the link tips p_1..p_n as complex numbers (B, n), base at 0."""
         batch, n = points.shape
-        chain = np.zeros((batch, n + 1), dtype=complex)
-        chain[:, 1:] = points
-        lever = (chain[:, 1:, None] - chain[:, None, :-1]) * self._planar_mask
-        jacobians = np.empty((batch, n, 2, n))
-        jacobians[:, :, 0, :] = -lever.imag
-        jacobians[:, :, 1, :] = lever.real
+        chain = np.zeros((batch, n + 1, 2))
+        chain[:, 1:, 0], chain[:, 1:, 1] = points.real, points.imag
+        jacobians = planar_jacobians_from_tips(chain)
         tips = np.empty((batch, n + 1, 3))
-        tips[..., 0] = chain.real + self._base[0]
-        tips[..., 1] = chain.imag + self._base[1]
+        tips[..., :2] = chain + self._base[:2]
         tips[..., 2] = self._base[2]
         return tips, jacobians
 

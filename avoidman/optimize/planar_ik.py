@@ -94,3 +94,26 @@ def planar_ik(
     start_angle = angles[..., -1] if free.shape[-1] else np.zeros(free.shape[:-1])
     last_two, ok = two_link_ik(points[..., -1, :], start_angle, tuple(lengths[-2:]), target, branch)
     return np.concatenate([free, last_two], axis=-1), ok
+
+
+def planar_jacobians_from_tips(tips: np.ndarray) -> np.ndarray:
+    """Position Jacobians J_1 .. J_n of a planar arm from its points (B, n + 1, 2).
+
+    .. math::
+
+        J_i[:, k] = \\hat z \\times (p_i - p_{k-1}) = \\big(-(y_i - y_{k-1}),\\ x_i - x_{k-1}\\big),
+        \\quad k \\le i;\\qquad J_i[:, k] = 0,\\quad k > i
+
+    (joint k sits at the tip p_{k−1} of link k − 1; p_0 is the base).
+
+    Returns:
+        (B, n, 2, n).
+    """
+    batch, points, _ = tips.shape
+    n = points - 1
+    jacobians = np.zeros((batch, n, 2, n))
+    for i in range(1, n + 1):
+        lever = tips[:, i, None, :] - tips[:, :i, :]
+        jacobians[:, i - 1, 0, :i] = -lever[..., 1]
+        jacobians[:, i - 1, 1, :i] = lever[..., 0]
+    return jacobians
