@@ -67,3 +67,24 @@ def test_demo_without_viewer_writes_the_replay(tmp_path, capsys):
     assert "<script" in html and "http://" not in html.split("<script", 1)[1][:200]
     assert json.loads((out / "summary.json").read_text())["scenario"] == "planar_steps"
     assert "multiple preview" in capsys.readouterr().out
+
+
+def test_simulate_can_record_an_html_replay(tmp_path):
+    replay = tmp_path / "run.html"
+    code = main(
+        [
+            "simulate",
+            "planar_steps",
+            "--controller",
+            "none",
+            "--out",
+            str(tmp_path),
+            "--duration",
+            "1",
+            "--quiet",
+            "--export-html",
+            str(replay),
+        ]
+    )
+    assert code == 0
+    assert replay.stat().st_size > 100_000

@@ -36,13 +36,19 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..scenario import load_scenario
-    from .simulate import controller_hints, make_controller, run_scenario, write_figures
+    from .simulate import (
+        controller_hints,
+        make_controller,
+        run_scenario,
+        scenario_viewer,
+        write_figures,
+    )
 
     scenario_name, controller_name = DEMOS[args.which]
     scenario = load_scenario(scenario_name)
     controller = make_controller(controller_name, controller_hints(scenario))
     out = Path(args.out)
-    viewer = _viewer(scenario, live=args.viewer)
+    viewer = scenario_viewer(scenario, live=args.viewer)
     viewer.start_recording(fps=30)
     log = run_scenario(scenario, controller, args, viewer)
     viewer.stop_recording()
@@ -66,19 +72,3 @@ def run(args) -> int:
             pass
     viewer.close()
     return 0
-
-
-def _viewer(scenario, live: bool):
-    """The meshcat viewer with the scene and the path; headless (HTML only) when not live."""
-    import numpy as np
-
-    from ..viz.meshcat_viewer import Viewer
-
-    scale = 1.0 if scenario.robot.planar_lengths is not None else 3.0
-    viewer = Viewer(scenario.robot, live=live, ellipsoid_scale=scale, quiet=not live)
-    viewer.show_scene(scenario.scene)
-    points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
-    if points.shape[-1] == 2:
-        points = np.column_stack([points, np.zeros(len(points))])
-    viewer.show_path(points)
-    return viewer

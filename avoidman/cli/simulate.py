@@ -21,6 +21,9 @@ def register(subparsers) -> None:
     viewer.add_argument("--no-viewer", dest="viewer", action="store_false", help="(default)")
     parser.set_defaults(viewer=False)
     parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument(
+        "--export-html", metavar="FILE", default=None, help="record the run as one HTML replay"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
     parser.add_argument("--stop-on-collision", action="store_true")
@@ -96,20 +99,38 @@ def run_scenario(scenario, controller, args, viewer=None):
     )
 
 
+def scenario_viewer(scenario, live: bool):
+    """A meshcat viewer with the scene and the whole path; headless (HTML only) when not live."""
+    from ..viz.meshcat_viewer import Viewer
+
+    scale = 1.0 if scenario.robot.planar_lengths is not None else 3.0
+    viewer = Viewer(scenario.robot, live=live, ellipsoid_scale=scale, quiet=not live)
+    viewer.show_scene(scenario.scene)
+    points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
+    if points.shape[-1] == 2:
+        points = np.column_stack([points, np.zeros(len(points))])
+    viewer.show_path(points)
+    return viewer
+
+
 def run(args) -> int:
     from ..scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     controller = make_controller(args.controller, controller_hints(scenario))
     viewer = None
-    if args.viewer:
-        from ..viz.meshcat_viewer import Viewer
-
-        viewer = Viewer(scenario.robot)
-        viewer.show_scene(scenario.scene)
+    if args.viewer or args.export_html:
+        viewer = scenario_viewer(scenario, live=args.viewer)
+        if args.export_html:
+            viewer.start_recording(fps=30)
     log = run_scenario(scenario, controller, args, viewer)
     out = log.save(args.out)
     figures = write_figures(scenario, log, out)
+    if viewer is not None:
+        if args.export_html:
+            viewer.stop_recording()
+            print(f"wrote the replay {viewer.export_html(args.export_html)}")
+        viewer.close()
     summary = log.summary()
     print(json.dumps(summary, indent=2))
     print(
