@@ -225,3 +225,12 @@ def test_bundled_urdfs_are_found_where_the_package_is_installed():
         files = {str(f) for f in importlib.metadata.files("avoidman")}
         assert "avoidman/data/robots/pa10.urdf" in files
         assert folder == package / "data" / "robots"
+
+
+@pytest.mark.parametrize("name", ["ur3", "ur10", "panda"])
+def test_example_robot_data_arms_load_as_redundant_position_tasks(name):
+    robot = am.load_robot(name, load_geometry=False)
+    assert robot.task == "xyz" and robot.m == 3 and robot.n >= 6
+    q = robot.random_configurations(3, seed=0)
+    expected = central_difference_jacobians(robot, q[0])
+    np.testing.assert_allclose(robot.jacobians(q[0]), expected, atol=1e-7)
