@@ -14,7 +14,9 @@ planar_steps object, one elbow branch, ¹S = ¹E + U with ten points per link, v
   ``np.linalg.svd``, ``Scene.potential``) over a random sample of ``--loop-sample`` reachable
   cells, extrapolated to the map's reachable cells (stated in the output).
 
-All three give the same values (checked before timing). Writes ``timings.txt`` to DIR (default
+All three give the same values (checked before timing). The two baselines live in
+:mod:`avoidman.bench.baselines` (``numpy_map``, ``loop_map_cells``); ``python -m avoidman.bench``
+runs this workload with all the others. Writes ``timings.txt`` to DIR (default
 ``out/bench_map/``).
 """
 
@@ -30,9 +32,8 @@ from pathlib import Path
 import numpy as np
 
 import avoidman as am
-from avoidman.nullspace import rank_tolerance
+from avoidman.bench.baselines import loop_map_cells, numpy_map
 from avoidman.optimize.maps import distribution_map
-from avoidman.optimize.planar_ik import planar_ik
 
 UNIT = 0.01
 TARGET = np.array([0.85, 2.15])
@@ -46,56 +47,13 @@ def load_scene():
 
 def plain_batched(robot, scene, step_deg=1.0, with_potential=True):
     """The index with numpy's pinv and svd over all configurations at once."""
-    lengths = robot.planar_lengths
-    axis = np.deg2rad(np.arange(0.0, 360.0, step_deg))
-    free = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
-    q, ok = planar_ik(lengths, free, TARGET, 1)
-    q = q[ok]
-    theta = np.cumsum(q, axis=-1)
-    steps = lengths * np.stack([np.cos(theta), np.sin(theta)], axis=-1).swapaxes(-1, -2)
-    points = np.concatenate([np.zeros((len(q), 2, 1)), np.cumsum(steps, axis=-1)], axis=-1)
-    points = points.swapaxes(-1, -2)  # (B, n + 1, 2)
-    n = robot.n
-    jac = np.zeros((len(q), n, 2, n))
-    for i in range(n):
-        for k in range(i + 1):
-            jac[:, i, 0, k] = -(points[:, i + 1, 1] - points[:, k, 1])
-            jac[:, i, 1, k] = points[:, i + 1, 0] - points[:, k, 0]
-    ee = jac[:, -1]
-    projector = np.eye(n) - np.linalg.pinv(ee) @ ee
-    sigma = np.linalg.svd(jac @ projector[:, None], compute_uv=False)
-    tolerance = rank_tolerance(np.linalg.svd(ee, compute_uv=False)[:, 0], (2, n))
-    sigma = np.where(sigma > tolerance[:, None, None], sigma, 0.0) / UNIT
-    rank = (sigma > 0).sum(axis=-1)
-    volume = np.select(
-        [rank == 2, rank == 1], [np.pi * sigma[..., 0] * sigma[..., 1], 2 * sigma[..., 0]], 0.0
-    )
-    tips = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
-    values = np.zeros(len(free))
-    values[ok] = volume[:, :-1].sum(axis=-1)
-    if with_potential:
-        values[ok] += scene.potential(tips)
-    return values.reshape(axis.size, axis.size)
+    return numpy_map(robot, scene if with_potential else None, TARGET, UNIT, step_deg)
 
 
 def plain_loop(robot, scene, cells, dmap):
     """One configuration at a time; returns the values of ``cells``."""
-    lengths = robot.planar_lengths
-    out = []
-    for i, j in cells:
-        free = np.array([dmap.angles[0][i], dmap.angles[1][j]])
-        q, _ = planar_ik(lengths, free, TARGET, 1)
-        jac = robot.jacobians(q)
-        ee = jac[-1]
-        projector = np.eye(robot.n) - np.linalg.pinv(ee) @ ee
-        tolerance = rank_tolerance(np.linalg.svd(ee, compute_uv=False)[0], (2, robot.n))
-        energy = 0.0
-        for link in range(robot.n - 1):
-            sigma = np.linalg.svd(jac[link] @ projector, compute_uv=False)
-            sigma = sigma[sigma > tolerance] / UNIT
-            energy += {2: np.pi * np.prod(sigma), 1: 2 * np.sum(sigma), 0: 0.0}[sigma.size]
-        out.append(energy + float(scene.potential(robot.tip_positions(q))))
-    return np.array(out)
+    angles = np.stack([dmap.angles[0][cells[:, 0]], dmap.angles[1][cells[:, 1]]], axis=-1)
+    return loop_map_cells(robot, scene, TARGET, UNIT, angles)
 
 
 def median_time(function, repeat):

@@ -1,0 +1,187 @@
+"""Closed loop: multiple-preview control periods inside running simulations, whole experiments.
+
+A control period is timed inside ``simulate`` as ``controller.command(t, q, window)`` (three GA
+generations, one per future time, and the preview law) plus the tracking law's integration
+over the period (``avoidman.sim.loop._integrate``: two midpoint steps, each J_n⁺ and L_n at two
+points, saturation). The simulator's own per-period bookkeeping (the logged indices, the
+collision check) is not part of the period; it is in the whole-experiment time.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+
+import numpy as np
+
+from ..cli.simulate import controller_hints, make_controller
+from ..control import Controller, MultiplePreview
+from ..scenario import load_scenario
+from ..sim import loop as sim_loop
+from ..sim.loop import simulate
+from .baselines import LoopGA
+from .core import Record, Settings, Timing
+
+SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
+BUDGETS = {"planar": 2e-3, "PA10": 10e-3}
+
+
+class TimedController(Controller):
+    """Wraps a controller and records the wall time of each ``command``."""
+
+    def __init__(self, inner: Controller) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.horizon = inner.horizon
+        self.offline = getattr(inner, "offline", False)
+        self.times: list[float] = []
+
+    def reset(self, context) -> None:
+        super().reset(context)
+        self.inner.reset(context)
+
+    def command(self, t, q, window):
+        start = time.perf_counter()
+        command = self.inner.command(t, q, window)
+        self.times.append(time.perf_counter() - start)
+        return command
+
+
+class LoopGAMultiplePreview(MultiplePreview):
+    """Multiple preview whose GA decodes and scores one individual at a time (the baseline)."""
+
+    name = "multiple (loop GA)"
+
+    def reset(self, context) -> None:
+        super().reset(context)
+        self.ga = LoopGA(
+            context.robot,
+            scene=context.scene,
+            fitness_kwargs=context.index_kwargs,
+            population=self.population,
+            elite=self.elite,
+            seed=context.seed,
+            initial_q=None if context.q0 is None else context.q0[None],
+        )
+
+
+@contextmanager
+def _timed_integration(times: list[float]):
+    """Record the time of every tracking-law integration of ``simulate`` (one per period)."""
+    original = getattr(sim_loop, "_integrate", None)
+    if original is None:  # pragma: no cover - the loop was restructured; time commands only
+        yield False
+        return
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        result = original(*args, **kwargs)
+        times.append(time.perf_counter() - start)
+        return result
+
+    sim_loop._integrate = timed
+    try:
+        yield True
+    finally:
+        sim_loop._integrate = original
+
+
+def timed_run(scenario, controller: Controller, duration: float, q0=None):
+    """One ``simulate`` run.
+
+    Returns:
+        ``(log, wall, periods, parts)``: the log, the run's wall seconds, seconds per period
+        (command + law) and a dict of the parts per period (``"command"``, and ``"law"`` when
+        the loop's integration could be timed).
+    """
+    timed = TimedController(controller)
+    law: list[float] = []
+    with _timed_integration(law) as with_law:
+        start = time.perf_counter()
+        log = simulate(
+            scenario.robot,
+            scenario.path,
+            timed,
+            scene=scenario.scene,
+            duration=duration,
+            index_kwargs=scenario.index_kwargs,
+            q0=q0,
+            progress=False,
+            scenario_name=scenario.name,
+        )
+        wall = time.perf_counter() - start
+    parts = {"command": np.asarray(timed.times)}
+    if with_law:
+        parts["law"] = np.asarray(law[: parts["command"].size])
+    return log, wall, sum(parts.values()), parts
+
+
+def _baseline_controller(controller: MultiplePreview) -> LoopGAMultiplePreview:
+    return LoopGAMultiplePreview(
+        horizon=controller.step_ahead,
+        weights=controller.weights,
+        kv=controller.kv,
+        population=controller.population,
+        elite=controller.elite,
+    )
+
+
+def run(settings: Settings, log=print) -> list[Record]:
+    periods_records, experiment_records = [], []
+    for label, name in SCENARIOS.items():
+        scenario = load_scenario(name)
+        hints = controller_hints(scenario)
+        duration = settings.experiment_duration.get(name, scenario.duration)
+        walls, periods, commands, laws = [], [], [], []
+        for _ in range(settings.experiment_repeats):
+            controller = make_controller("multiple", hints)
+            run_log, wall, period, parts = timed_run(scenario, controller, duration)
+            walls.append(wall)
+            periods.append(period)
+            commands.append(parts["command"])
+            laws.append(parts.get("law", np.zeros(0)))
+        q0, steps = run_log.q[0], run_log.steps
+        collisions = len(run_log.collisions)
+        log(f"  experiment {name}: {steps} periods, {collisions} collision events")
+        base_duration = min(settings.baseline_period_duration, duration)
+        _, _, base_periods, _ = timed_run(
+            scenario, _baseline_controller(controller), base_duration, q0=q0
+        )
+        law = np.concatenate(laws)
+        what = (
+            f"command (median {np.median(np.concatenate(commands)) * 1e3:.2f} ms) + tracking "
+            f"law (median {np.median(law) * 1e3:.2f} ms)"
+            if law.size
+            else "command only (the loop's integration could not be timed)"
+        )
+        record = Record(
+            f"multiple-preview control period {label} (per period)",
+            Timing(np.concatenate(periods)),
+            {"same controller, GA one individual at a time": Timing(base_periods)},
+            notes=[
+                f"{what}, timed inside simulate on {name} ({steps} periods × "
+                f"{settings.experiment_repeats} runs); baseline over the first "
+                f"{base_duration:g} s ({base_periods.size} periods) from the same q0"
+            ],
+        )
+        record.budget_target(BUDGETS[label], f"multiple-preview period {label}")
+        periods_records.append(record)
+        full = duration >= scenario.duration
+        span = (
+            f"{scenario.duration:g} s"
+            if full
+            else f"first {duration:g} s of {scenario.duration:g} s"
+        )
+        experiment_records.append(
+            Record(
+                f"experiment {name}, multiple preview, {span} simulated (per run)",
+                Timing(np.asarray(walls)),
+                notes=[
+                    f"simulate(..., MultiplePreview) as `avoidman simulate {name} --controller "
+                    "multiple` runs it, including the initial shape search (300 GA "
+                    f"generations); {settings.experiment_repeats} run(s)"
+                    + ("" if full else "; shortened (--quick)")
+                ],
+            )
+        )
+    return periods_records + experiment_records
