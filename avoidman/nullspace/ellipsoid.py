@@ -7,6 +7,7 @@ from math import gamma, pi
 
 import numpy as np
 
+from .jacobi import jacobi_size
 from .rank import numerical_rank
 from .svd import left_singular_vectors
 
@@ -74,8 +75,18 @@ def avoidance_ellipsoids(matrices: np.ndarray, tolerance: np.ndarray):
         ``(singular_values, axes, rank, kind)``: (..., m) descending with zeros past the rank,
         (..., m, m) proper rotations, (...,) ints, (...,) strings.
     """
-    sigma, axes = left_singular_vectors(matrices)
-    tolerance = np.asarray(tolerance)[..., None]
+    tolerance = np.broadcast_to(np.asarray(tolerance)[..., None], (*matrices.shape[:-2], 1))
+    if jacobi_size(matrices):
+        # σ_max ≤ ‖M‖_F: a matrix whose Frobenius norm is within the tolerance has rank 0 for
+        # certain (e.g. links whose tips lie on the base axes); decompose only the others
+        m = matrices.shape[-2]
+        frobenius = np.sqrt(np.einsum("...ij,...ij->...", matrices, matrices))
+        live = frobenius > tolerance[..., 0]
+        sigma = np.zeros((*matrices.shape[:-2], m))
+        axes = np.broadcast_to(np.eye(m), (*matrices.shape[:-2], m, m)).copy()
+        sigma[live], axes[live] = left_singular_vectors(matrices[live])
+    else:
+        sigma, axes = left_singular_vectors(matrices)
     sigma = np.where(sigma > tolerance, sigma, 0.0)
     rank = numerical_rank(sigma, tolerance[..., 0])
     return sigma, axes, rank, ellipsoid_kind(rank, matrices.shape[-2])

@@ -85,9 +85,14 @@ def _jacobi_flat(flat: np.ndarray, want_v: bool):
                     continue
                 rotated = True
                 zeta = (beta - alpha) / (2.0 * np.where(active, gamma, 1.0))
-                t = 1.0 / (zeta + np.copysign(np.hypot(1.0, zeta), zeta))
+                # t = sign ζ / (|ζ| + √(1 + ζ²)); for |ζ| ≥ 1e150, ζ² overflows and t = 1 / 2ζ
+                huge = np.abs(zeta) >= 1e150
+                root = np.sqrt(1.0 + np.where(huge, 0.0, zeta * zeta))
+                t = np.where(
+                    huge, 0.5 / np.where(huge, zeta, 1.0), 1.0 / (zeta + np.copysign(root, zeta))
+                )
                 t[~active] = 0.0
-                c = 1.0 / np.hypot(1.0, t)
+                c = 1.0 / np.sqrt(1.0 + t * t)
                 s = c * t
                 rows[p], rows[q] = c * rp - s * rq, s * rp + c * rq
                 up, uq = columns[p], columns[q]

@@ -72,8 +72,14 @@ def compact_svd(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return _rotation_matrix(cos, sin), sigma, v
 
 
+#: Fewest two-row matrices for which the closed forms beat LAPACK (per-call overhead).
+TWO_ROW_MIN_BATCH = 64
+
+
 def _two_rows(matrices: np.ndarray) -> bool:
-    return matrices.shape[-2] == 2 and matrices.shape[-1] >= 2
+    rows, columns = matrices.shape[-2:]
+    count = matrices.size // max(rows * columns, 1)
+    return rows == 2 and columns >= 2 and count >= TWO_ROW_MIN_BATCH
 
 
 def _columns(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
