@@ -126,7 +126,7 @@ class Robot:
         frame; the batched numpy path computes the same matrices (tests check both).
         """
         model, data = self.model, self._data
-        pin.computeJointJacobians(model, data, self.to_pinocchio(q))
+        pin.computeJointJacobians(model, data, self._to_pinocchio(q))
         pin.updateFramePlacements(model, data)
         tips = np.empty((self.n + 1, 3))
         tips[0] = self.chain.placement_translation[0]
@@ -149,7 +149,7 @@ class Robot:
         """
         q = self.check_q(q)
         if q.ndim == 1:
-            pin.framesForwardKinematics(self.model, self._data, self.to_pinocchio(q))
+            pin.framesForwardKinematics(self.model, self._data, self._to_pinocchio(q))
             frames = self._data.oMf
             return np.vstack(
                 [self.chain.placement_translation[0]]
@@ -188,14 +188,16 @@ class Robot:
     def to_pinocchio(self, q) -> np.ndarray:
         """Pinocchio configuration vector(s) of the chain model (cos/sin for continuous joints)."""
         q = self.check_q(q)
-        out = np.zeros((*q.shape[:-1], self.model.nq))
-        for k in range(self.n):
-            index = self._pin_q_index[k]
-            if self.chain.unbounded[k]:
-                out[..., index] = np.cos(q[..., k])
-                out[..., index + 1] = np.sin(q[..., k])
-            else:
-                out[..., index] = q[..., k]
+        return self._to_pinocchio(q)
+
+    def _to_pinocchio(self, q: np.ndarray) -> np.ndarray:
+        out = np.empty((*q.shape[:-1], self.model.nq))
+        bounded, unbounded = ~self.chain.unbounded, self.chain.unbounded
+        out[..., self._pin_q_index[bounded]] = q[..., bounded]
+        if unbounded.any():
+            angles = q[..., unbounded]
+            out[..., self._pin_q_index[unbounded]] = np.cos(angles)
+            out[..., self._pin_q_index[unbounded] + 1] = np.sin(angles)
         return out
 
     def from_pinocchio(self, q_pin) -> np.ndarray:
