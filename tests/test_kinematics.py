@@ -234,3 +234,11 @@ def test_example_robot_data_arms_load_as_redundant_position_tasks(name):
     q = robot.random_configurations(3, seed=0)
     expected = central_difference_jacobians(robot, q[0])
     np.testing.assert_allclose(robot.jacobians(q[0]), expected, atol=1e-7)
+
+
+def test_ee_kinematics_equal_the_last_tip_and_jacobian(robot):
+    for q in robot.random_configurations(3, seed=8):
+        tips, jacobians = robot.kinematics(q)
+        position, jacobian = robot.ee_kinematics(q)
+        np.testing.assert_allclose(position, tips[-1], atol=1e-14)
+        np.testing.assert_allclose(jacobian, jacobians[-1], atol=1e-14)

@@ -138,6 +138,23 @@ class Robot:
             jacobians[i] = full[self.task_rows][:, self._pin_v_index]
         return tips, jacobians
 
+    def ee_kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Task coordinates of the EE point and J_n for one configuration (the control law's need).
+
+        Returns:
+            ``(position, J_n)``: the EE position (3,) and its task Jacobian (m, n).
+        """
+        q = self.check_q(q)
+        if q.ndim != 1:
+            tips, jacobians = self.kinematics(q)
+            return tips[..., -1, :], jacobians[..., -1, :, :]
+        model, data = self.model, self._data
+        frame = self._tip_frame_ids[-1]
+        pin.computeJointJacobians(model, data, self._to_pinocchio(q))
+        pin.updateFramePlacement(model, data, frame)
+        full = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return data.oMf[frame].translation.copy(), full[self.task_rows][:, self._pin_v_index]
+
     def tip_positions(self, q) -> np.ndarray:
         """World positions of the base point, then the tip of links 1..n (the last is the EE).
 

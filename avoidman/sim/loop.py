@@ -213,9 +213,8 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
 def _law(robot, q, path, now, command, kp, limit):
     """Saturated joint velocity of the tracking law at (q, now), whether it was limited, and
     the EE velocity ‖J_n L_n v‖ its null-space part adds (zero up to rounding)."""
-    tips, jacobians = robot.kinematics(q)
-    ee_jacobian = jacobians[-1]
-    error = path.position(now) - tips[-1, robot.task_rows]
+    ee_position, ee_jacobian = robot.ee_kinematics(q)
+    error = path.position(now) - ee_position[robot.task_rows]
     qdot, null_part = tracking_law(
         ee_jacobian, path.velocity(now), error, command.null_velocity, kp
     )
