@@ -90,7 +90,24 @@ def _pixels(mask: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("source", ["live", "html"])
 def test_ellipsoid_colours_appear_at_their_link_tips(planar_shots, source):
     shots, camera, analysis = planar_shots
-    image = _image(shots[source])
+    _assert_planar_colours(_image(shots[source]), camera, analysis)
+
+
+def test_live_view_shows_the_last_of_a_burst_of_frames(chromium, tmp_path):
+    """Frames sent faster than the server takes them are merged; the last one is drawn."""
+    robot = am.load_robot("planar4")
+    analysis = am.analyze(robot, PLANAR_Q)
+    with Viewer(robot, quiet=True, max_rate=None) as viewer:
+        for k in range(80):
+            viewer.display(PLANAR_Q + 0.4 * np.sin(0.2 * k + np.arange(4)), force=True)
+        viewer.display(PLANAR_Q, analysis, force=True)
+        viewer.fit_camera()
+        camera = dict(viewer.camera)
+        image = _image(snapshot(viewer, tmp_path / "burst.png", browser=chromium))
+    _assert_planar_colours(image, camera, analysis)
+
+
+def _assert_planar_colours(image, camera, analysis) -> None:
     tips = _project(analysis.tips, camera)
     green = _pixels(color_mask(image, COLOR_COMPLETE))
     magenta = _pixels(color_mask(image, COLOR_PARTIAL))

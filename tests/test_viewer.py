@@ -181,9 +181,24 @@ def test_external_server_lost_mid_run_warns_after_the_timeout(planar4):
     with Viewer(planar4, quiet=True) as server:
         viewer = Viewer(planar4, zmq_url=server._conn.zmq_url, timeout=0.3, quiet=True)
         viewer.display(PLANAR_Q, force=True)
-    with pytest.warns(ViewerWarning, match="lost the meshcat server"):
-        viewer.display(PLANAR_Q + 0.1, force=True)
+        assert viewer.flush()
+    # the sender thread waits for the timeout, not display(): the loss is warned about (once)
+    # by the first call after the thread found it
+    start = time.monotonic()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        k = 0
+        while viewer.live and time.monotonic() - start < 10:
+            before = time.monotonic()
+            viewer.display(PLANAR_Q + 0.01 * k, force=True)
+            assert time.monotonic() - before < 0.2  # never waits for the server
+            k += 1
+            time.sleep(0.02)
+    lost = [w for w in caught if w.category is ViewerWarning]
+    assert len(lost) == 1 and "lost the meshcat server" in str(lost[0].message)
     assert not viewer.live
+    assert time.monotonic() - start >= 0.3
+    viewer.close()
 
 
 def test_server_that_cannot_start_warns_once(planar4, monkeypatch):
@@ -494,3 +509,378 @@ def test_tasks_with_orientation_rows_show_the_position_ellipsoid():
     matrix = viewer.node_transform("avoidance/link_2")
     np.testing.assert_allclose(np.linalg.norm(matrix[:2, :2], axis=0), sigma, atol=1e-9)
     assert viewer.node_visible("avoidance/link_2/partial")  # coloured by the full task's kind
+
+
+# ------------------------------------------------------------------------- sending in the background
+class _FakeServer:
+    """A meshcat server stand-in on a ROUTER socket, recording what it is sent.
+
+    It answers ``url`` at once; meshcat commands it answers ``delay`` seconds after they came —
+    everything that came meanwhile together, like a slow link — or never (``hang``).
+    """
+
+    def __init__(self, delay: float = 0.0, hang: bool = False) -> None:
+        import threading
+
+        import zmq
+
+        self.delay, self.hang = delay, hang
+        self.context = zmq.Context()
+        self.socket = self.context.socket(zmq.ROUTER)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.url = f"tcp://127.0.0.1:{self.socket.bind_to_random_port('tcp://127.0.0.1')}"
+        self.received: list[tuple[str, str, bytes]] = []
+        self.requests = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        import zmq
+
+        while not self._stop.is_set():
+            if not self.socket.poll(20):
+                continue
+            batch = []
+            while True:
+                try:
+                    batch.append(self.socket.recv_multipart(zmq.NOBLOCK))
+                except zmq.Again:
+                    break
+            commands = [f for f in batch if f[2] != b"url"]
+            if commands and self.delay:
+                time.sleep(self.delay)
+            for frames in batch:
+                identity, kind = frames[0], frames[2]
+                if kind == b"url":
+                    self.socket.send_multipart([identity, b"", b"http://127.0.0.1:9/static/"])
+                    continue
+                self.requests += 1
+                self.received.append((kind.decode(), frames[3].decode(), frames[4]))
+                if not self.hang:
+                    self.socket.send_multipart([identity, b"", b"ok"])
+
+    def transforms(self) -> dict[str, np.ndarray]:
+        """The last transform received for every path."""
+        import umsgpack
+
+        out = {}
+        for kind, path, data in list(self.received):
+            if kind == "set_transform":
+                out[path] = np.asarray(umsgpack.unpackb(data)["matrix"]).reshape(4, 4).T
+        return out
+
+    def count(self, kind: str, path: str) -> int:
+        return sum(1 for k, p, _ in list(self.received) if k == kind and p == path)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+        self.socket.close(0)
+        self.context.term()
+
+    def __enter__(self) -> _FakeServer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+WINDOW_PATH = np.array([[0.85, 2.15], [1.0, 1.5], [2.0, 1.4]])
+
+
+def _frame_inputs(k: int):
+    """A moving shape, ghosts and window for frame k."""
+    q = PLANAR_Q + 0.02 * np.sin(0.3 * k + np.arange(4))
+    return q, [q + 0.2, q - 0.2], WINDOW_PATH + 0.01 * k
+
+
+def test_display_never_waits_for_a_slow_server_and_the_last_frame_arrives(planar4):
+    delay = 0.25
+    with _FakeServer(delay=delay) as server:
+        viewer = Viewer(planar4, zmq_url=server.url, quiet=True)
+        times = []
+        for k in range(30):
+            q, ghosts, window = _frame_inputs(k)
+            start = time.perf_counter()
+            assert viewer.display(q, force=True, ghosts=ghosts, window=window)
+            times.append(time.perf_counter() - start)
+        assert max(times) < delay / 2  # one reply takes `delay`; display never waits for one
+        assert viewer.live and viewer.flush(timeout=30)
+        received = server.transforms()
+        local = [r for r in ("avoidance/link_2", "window/seg_0", "ghosts/1/link_3")]
+        local += [p for p in viewer._sent_transforms if p.startswith("robot/")][:2]
+        for relative in local:
+            np.testing.assert_array_equal(
+                received[f"/meshcat/{relative}"], viewer.node_transform(relative)
+            )
+        # frames that waited were replaced by newer ones: far fewer sends than frames
+        assert server.count("set_transform", "/meshcat/avoidance/link_2") < 15
+        viewer.close()
+        assert not viewer._conn.sender.thread.is_alive()
+
+
+def test_a_hung_server_warns_once_and_close_does_not_wait_for_it(planar4):
+    with _FakeServer(hang=True) as server:
+        viewer = Viewer(planar4, zmq_url=server.url, timeout=0.3, quiet=True)
+        start = time.monotonic()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            k = 0
+            while viewer.live and time.monotonic() - start < 10:
+                before = time.monotonic()
+                viewer.display(PLANAR_Q + 0.01 * k, force=True)
+                assert time.monotonic() - before < 0.2
+                k += 1
+                time.sleep(0.02)
+            for _ in range(3):
+                viewer.display(PLANAR_Q, force=True)
+        assert [w.category for w in caught if w.category is ViewerWarning] == [ViewerWarning]
+        assert "no answer within 0.3 s" in str(caught[-1].message)
+        assert not viewer.flush()
+        start = time.monotonic()
+        viewer.close()
+        assert time.monotonic() - start < 1.0
+        assert not viewer._conn.sender.thread.is_alive()
+
+
+def _scene_state(html: str) -> dict:
+    """The final state of a meshcat scene page: per node and command (and property), its value."""
+    import base64
+
+    import umsgpack
+
+    state = {}
+    for encoded in re.findall(
+        r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)', html
+    ):
+        packed = base64.b64decode(encoded)
+        try:
+            data = umsgpack.unpackb(packed)
+        except Exception:  # some meshes do not unpack in umsgpack: compared as they are
+            data = {"type": "set_object"}
+        if data["type"] in ("set_object", "set_animation"):
+            state[(data["type"], packed)] = packed
+        else:
+            state[(data["type"], data["path"], data.get("property"))] = packed
+    return state
+
+
+def test_a_server_of_ours_ends_up_with_the_local_scene(planar4):
+    """Batched, merged and pipelined sending loses nothing: the server's scene is the local one."""
+    import zmq
+
+    with Viewer(planar4, quiet=True, max_rate=None, show_manipulability=True) as viewer:
+        assert viewer._conn.batch  # a server of ours takes batches
+        viewer.show_scene(Scene([Sphere([1.5, 1.5, 0.0], 0.2)], shells=PotentialShells(0.1)))
+        viewer.show_path(WINDOW_PATH)
+        viewer.start_recording()
+        for k in range(60):
+            q, ghosts, window = _frame_inputs(k)
+            if k == 40:
+                ghosts, window = [q], None  # fewer ghosts and no window from here on
+                viewer.show_window(None)
+            viewer.display(q, t=k / 30, ghosts=ghosts, window=window)
+        viewer.show_ellipsoids = False
+        viewer.display(PLANAR_Q, force=True)
+        viewer.stop_recording(play_live=True)
+        assert viewer.flush(timeout=30)
+        request = zmq.Context.instance().socket(zmq.REQ)
+        request.setsockopt(zmq.LINGER, 0)
+        request.setsockopt(zmq.RCVTIMEO, 10_000)
+        request.connect(viewer._conn.zmq_url)
+        request.send(b"get_scene")
+        server = _scene_state(request.recv().decode())
+        request.close()
+        local = _scene_state(viewer.static_html())
+        assert server.keys() == local.keys()
+        assert [k for k in local if server[k] != local[k]] == []
+        assert viewer._conn.sent >= len(local)
+
+
+def test_no_sender_thread_outlives_the_interpreter():
+    code = (
+        "import threading, numpy as np, avoidman as am\n"
+        "from avoidman.viz.meshcat_viewer import Viewer\n"
+        "v = Viewer(am.load_robot('planar4'), quiet=True)\n"
+        "v.display(np.full(4, 0.4), force=True)\n"
+        "names = [t.name for t in threading.enumerate()]\n"
+        "print(v.server_process.pid, 'avoidman-meshcat-sender' in names, flush=True)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    pid, alive = done.stdout.split()
+    assert alive == "True"  # it was running, and did not hold the interpreter's exit
+    deadline = time.monotonic() + 10
+    stat = Path(f"/proc/{pid}/stat")
+    while stat.exists() and time.monotonic() < deadline:
+        if stat.read_text().rsplit(")", 1)[1].split()[0] in "ZX":
+            break
+        time.sleep(0.1)
+    else:
+        if stat.exists():
+            os.kill(int(pid), 9)
+            pytest.fail("the meshcat server outlived its interpreter")
+
+
+def test_unchanged_window_and_ghosts_are_not_computed_again(planar4, monkeypatch):
+    viewer = Viewer(planar4, live=False)
+    ghosts = [PLANAR_Q + 0.2, PLANAR_Q - 0.2]
+    viewer.display(PLANAR_Q, force=True, ghosts=ghosts, window=WINDOW_PATH)
+    calls = []
+    segments, tips = shapes.segment_matrices, planar4.tip_positions
+    monkeypatch.setattr(shapes, "segment_matrices", lambda *a: calls.append(1) or segments(*a))
+    monkeypatch.setattr(planar4, "tip_positions", lambda q: calls.append(2) or tips(q))
+    for k in range(3):
+        viewer.display(PLANAR_Q + 0.01 * k, force=True, ghosts=list(ghosts), window=WINDOW_PATH)
+    assert 2 not in calls and 1 not in calls  # the sticks are robot geometry here
+    viewer.display(PLANAR_Q, force=True, ghosts=ghosts[:1], window=WINDOW_PATH + 0.1)
+    assert calls.count(1) == 1  # the new window and ghost cylinders: one numpy pass
+    monkeypatch.undo()
+    tips = planar4.tip_positions(ghosts[0])
+    np.testing.assert_allclose(
+        viewer.node_transform("ghosts/0/link_2")[:3, 3], (tips[1] + tips[2]) / 2, atol=1e-12
+    )
+    first = viewer.node_transform("window/seg_0")
+    np.testing.assert_allclose(first[:3, :3] @ [0, -0.5, 0] + first[:3, 3], [0.95, 2.25, 0])
+
+
+# ------------------------------------------------------------------------- the recording's arrays
+def _reference_tracks(frames, fps):
+    """The recording's keys as the per-key recorder before it computed them (for comparison)."""
+    tracks, last = {}, {}
+
+    def key(frame, relative, prop, value, initial=None):
+        if not isinstance(value, bool):
+            value = [round(float(v), 6) for v in value]
+        track = tracks.setdefault((relative, prop), ([], []))
+        previous = last.get((relative, prop))
+        if previous is None and initial is not None and frame > 0:
+            track[0].append(0)
+            track[1].append(initial)
+            previous = (0, initial)
+        if previous is not None:
+            if previous[1] == value:
+                return
+            if previous[0] < frame - 1:
+                track[0].append(frame - 1)
+                track[1].append(previous[1])
+        track[0].append(frame)
+        track[1].append(value)
+        last[(relative, prop)] = (frame, value)
+
+    for frame, paths, matrices, visible in frames:
+        for relative, matrix in zip(paths, matrices, strict=True):
+            position, quaternion, scale = shapes.decompose(matrix)
+            key(frame, relative, "position", position)
+            key(frame, relative, "quaternion", quaternion)
+            key(frame, relative, "scale", scale)
+        for relative, flag in visible.items():
+            key(frame, relative, "visible", bool(flag), initial=False)
+    return tracks
+
+
+def test_recorded_keys_are_those_of_a_key_by_key_recorder(planar4):
+    viewer = Viewer(planar4, live=False)
+    viewer.start_recording(fps=10)
+    seen = []
+    add = viewer._recording.add
+
+    def spy(frame, paths, matrices, visible):
+        seen.append((frame, paths, matrices.copy(), dict(visible)))
+        add(frame, paths, matrices, visible)
+
+    viewer._recording.add = spy
+    for k in range(300):  # frames held, changing, gaps, nodes appearing and hiding
+        q, ghosts, window = _frame_inputs(k // 3 if k < 150 else 50)
+        ghosts = ghosts if 40 < k < 90 or k > 200 else []
+        viewer.display(q, t=0.05 * k if k < 250 else 0.5 * k, ghosts=ghosts, window=window)
+    animation = viewer.stop_recording()
+    reference = _reference_tracks(seen, 10)
+    clips = {path.lower(): clip for path, clip in animation.clips.items()}
+    got = {
+        (path[len("/meshcat/") :], name): (track.frames, track.values)
+        for path, clip in clips.items()
+        for name, track in clip.tracks.items()
+    }
+    assert got.keys() == reference.keys()
+    for key, (frames, values) in reference.items():
+        assert got[key][0] == frames, key
+        if key[1] == "visible":
+            assert got[key][1] == values, key
+        else:
+            np.testing.assert_allclose(got[key][1], values, atol=1.5e-6, err_msg=str(key))
+    assert viewer.animation is animation
+
+
+def test_fast_packing_matches_umsgpack(planar4):
+    import umsgpack
+    from meshcat.animation import AnimationClip, AnimationTrack
+    from meshcat.commands import SetAnimation, SetTransform
+    from meshcat.path import Path as MeshcatPath
+
+    rng = np.random.default_rng(0)
+    matrices = rng.normal(size=(4, 4, 4))
+    paths = ["/meshcat/a", "/meshcat/" + "b" * 40, "/meshcat/" + "c" * 300, "/meshcat/é/x"]
+    for path, packed in zip(paths, mv._pack_transforms(paths, matrices), strict=True):
+        command = SetTransform(matrices[paths.index(path)], MeshcatPath(tuple(path.split("/")[1:])))
+        assert packed == umsgpack.packb(command.lower())
+    viewer = Viewer(planar4, live=False)
+    viewer.start_recording()
+    for k in range(40):
+        viewer.display(PLANAR_Q + 0.01 * k, t=k / 30, ghosts=[PLANAR_Q] if k > 20 else None)
+    animation = viewer.stop_recording()
+    clip = AnimationClip(fps=30)
+    big = [0, 127, 128, 255, 256, 65535, 65536, 70000]
+    clip.tracks["position"] = AnimationTrack("position", "vector3", big, [[1.0, 2.0, 3.0]] * 8)
+    clip.tracks["visible"] = AnimationTrack("visible", "boolean", [0, 5, 300], [True, False, True])
+    clip.tracks["odd"] = AnimationTrack("odd", "number", [0, 5], [1, 2.5])  # not a recording's
+    animation.clips[MeshcatPath(("meshcat", "extra"))] = clip
+    for play, repetitions in ((True, 1), (False, 70000)):
+        command = SetAnimation(animation, play=play, repetitions=repetitions)
+        assert mv._pack_set_animation(command) == umsgpack.packb(command.lower())
+
+
+def test_batched_segments_and_decomposition_match_the_single_ones():
+    rng = np.random.default_rng(3)
+    starts, ends = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    ends[:3] = starts[:3]  # points
+    starts[3:10, 2] = ends[3:10, 2] = 0.0  # planar
+    ends[10] = starts[10] + [0.0, 0.0, 1.0]  # along an axis
+    matrices = shapes.segment_matrices(starts, ends, 0.02)
+    for a, b, matrix in zip(starts, ends, matrices, strict=True):
+        direction = b - a
+        length = np.linalg.norm(direction)
+        if length < 1e-12:
+            np.testing.assert_allclose(matrix[:3, :3], np.diag([0.02, 1e-9, 0.02]))
+            continue
+        axis = direction / length  # the per-segment construction with np.cross
+        helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+        other = np.cross(axis, helper)
+        other /= np.linalg.norm(other)
+        rotation = np.column_stack([other, axis, -np.cross(axis, other)])
+        np.testing.assert_allclose(matrix[:3, :3], rotation * [0.02, length, 0.02], atol=1e-12)
+        np.testing.assert_allclose(matrix[:3, 3], (a + b) / 2, atol=1e-12)
+        assert np.linalg.det(matrix[:3, :3]) > 0
+    # every branch of the quaternion: the identity, then half turns about x, y and z
+    rotations = [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])]
+    rotations += [np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(20)]
+    rotations = [r if np.linalg.det(r) > 0 else -r for r in rotations]
+    batch = np.stack(
+        [shapes.ellipsoid_matrix(rng.normal(size=3), r, [0.3, 0.2, 0.1]) for r in rotations]
+    )
+    position, quaternion, scale = shapes.decompose_many(batch)
+    for k, matrix in enumerate(batch):
+        np.testing.assert_allclose(position[k], shapes.decompose(matrix)[0])
+        np.testing.assert_allclose(scale[k], [0.3, 0.2, 0.1])
+        x, y, z, w = quaternion[k]
+        back = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        np.testing.assert_allclose(back, rotations[k], atol=1e-12)

@@ -7,6 +7,33 @@ import numpy as np
 # ---------------------------------------------------------------------------------- transforms
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Cross products of vectors (..., 3), component by component (no ``np.cross`` overhead)."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
+    out[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
+    out[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return out
+
+
+def complete_rotations(columns: np.ndarray) -> np.ndarray:
+    """:func:`complete_rotation` of a batch: columns (..., 3, k) to rotations (..., 3, 3)."""
+    columns = np.asarray(columns, dtype=float)
+    k = columns.shape[-1]
+    if k == 3:
+        return columns.copy()
+    if k == 2:
+        third = _cross(columns[..., 0], columns[..., 1])
+        return np.concatenate([columns, third[..., None]], axis=-1)
+    if k == 1:
+        a = columns[..., 0]
+        helper = np.eye(3)[np.argmin(np.abs(a), axis=-1)]
+        b = _cross(a, helper)
+        b /= np.sqrt(np.sum(b * b, axis=-1, keepdims=True))
+        return np.stack([a, b, _cross(a, b)], axis=-1)
+    return np.broadcast_to(np.eye(3), (*columns.shape[:-2], 3, 3)).copy()
+
+
 def complete_rotation(columns: np.ndarray) -> np.ndarray:
     """A proper rotation (3, 3) whose first k columns are the given orthonormal columns (3, k).
 
@@ -14,25 +41,15 @@ def complete_rotation(columns: np.ndarray) -> np.ndarray:
     determinant is +1 (for k = 3 the columns are returned as they are).
     """
     columns = np.asarray(columns, dtype=float).reshape(3, -1)
-    k = columns.shape[1]
-    if k == 3:
-        return columns.copy()
-    if k == 2:
-        return np.column_stack([columns, np.cross(columns[:, 0], columns[:, 1])])
-    if k == 1:
-        a = columns[:, 0]
-        helper = np.eye(3)[int(np.argmin(np.abs(a)))]
-        b = np.cross(a, helper)
-        b /= np.linalg.norm(b)
-        return np.column_stack([a, b, np.cross(a, b)])
-    return np.eye(3)
+    return complete_rotations(columns)
 
 
 def embed_axes(axes: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """Embed p ellipsoid directions given in task coordinates into world space.
 
     Args:
-        axes: (p, p) columns are directions in the coordinates ``rows`` of world space.
+        axes: (p, p) columns are directions in the coordinates ``rows`` of world space; a batch
+            (..., p, p) gives rotations (..., 3, 3).
         rows: (p,) which world axes (0 = x, 1 = y, 2 = z) the task coordinates are.
 
     Returns:
@@ -40,10 +57,10 @@ def embed_axes(axes: np.ndarray, rows: np.ndarray) -> np.ndarray:
         arm (rows x, y) the third column is +z, so the ellipse lies in the xy-plane.
     """
     axes = np.asarray(axes, dtype=float)
-    p = axes.shape[0]
-    columns = np.zeros((3, p))
-    columns[np.asarray(rows), :] = axes
-    return complete_rotation(columns)
+    p = axes.shape[-1]
+    columns = np.zeros((*axes.shape[:-2], 3, p))
+    columns[..., np.asarray(rows), :] = axes
+    return complete_rotations(columns)
 
 
 def ellipsoid_matrix(center, rotation, radii) -> np.ndarray:
@@ -57,10 +74,58 @@ def ellipsoid_matrix(center, rotation, radii) -> np.ndarray:
         center: (3,) centre c.
         rotation: (3, 3) proper rotation R, columns the semi-axis directions.
         radii: (3,) semi-axis lengths r (positive; use a small thickness for missing axes).
+
+    Batches work the same way: centres (..., 3), rotations (..., 3, 3) and radii (..., 3) give
+    matrices (..., 4, 4).
     """
-    matrix = np.eye(4)
-    matrix[:3, :3] = np.asarray(rotation, dtype=float) * np.asarray(radii, dtype=float)[None, :]
-    matrix[:3, 3] = center
+    center = np.asarray(center, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    shape = np.broadcast_shapes(center.shape[:-1], rotation.shape[:-2], radii.shape[:-1])
+    matrix = np.zeros((*shape, 4, 4))
+    matrix[..., :3, :3] = rotation * radii[..., None, :]
+    matrix[..., :3, 3] = center
+    matrix[..., 3, 3] = 1.0
+    return matrix
+
+
+def segment_matrices(starts, ends, radius) -> np.ndarray:
+    """:func:`segment_matrix` of many segments in one numpy pass: (k, 4, 4) for starts, ends (k, 3).
+
+    ``radius`` is one radius or one per segment (k,). The same frames as :func:`segment_matrix`
+    (its cylinder axis a, then b = a × e_j for the world axis e_j least aligned with a), written
+    out component by component.
+    """
+    starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+    ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+    x, y, z = (ends - starts).T
+    length = np.sqrt(x * x + y * y + z * z)
+    degenerate = length < 1e-12
+    inverse = 1.0 / np.where(degenerate, 1.0, length)
+    x, y, z = x * inverse, y * inverse, z * inverse
+    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+    first = (ax <= ay) & (ax <= az)  # argmin |a|, ties to the lower index
+    second = ~first & (ay <= az)
+    third = ~(first | second)
+    zero = np.zeros_like(x)
+    bx = np.where(second, -z, np.where(third, y, zero))
+    by = np.where(first, z, np.where(third, -x, zero))
+    bz = np.where(first, -y, np.where(second, x, zero))
+    norm = np.sqrt(bx * bx + by * by + bz * bz)
+    norm[degenerate] = 1.0
+    bx, by, bz = bx / norm, by / norm, bz / norm
+    cx, cy, cz = y * bz - z * by, z * bx - x * bz, x * by - y * bx
+    radius = np.broadcast_to(np.asarray(radius, dtype=float), length.shape)
+    matrix = np.zeros((len(length), 4, 4))
+    # columns: b r, a |d|, -(a × b) r (the cylinder's axis is its y axis)
+    matrix[:, 0, 0], matrix[:, 1, 0], matrix[:, 2, 0] = bx * radius, by * radius, bz * radius
+    matrix[:, 0, 1], matrix[:, 1, 1], matrix[:, 2, 1] = x * length, y * length, z * length
+    matrix[:, 0, 2], matrix[:, 1, 2], matrix[:, 2, 2] = -cx * radius, -cy * radius, -cz * radius
+    if np.any(degenerate):  # a point: an upright, flat cylinder
+        matrix[degenerate, :3, :3] = np.eye(3) * radius[degenerate, None, None]
+        matrix[degenerate, 1, 1] = 1e-9
+    matrix[:, :3, 3] = (starts + ends) / 2.0
+    matrix[:, 3, 3] = 1.0
     return matrix
 
 
@@ -71,22 +136,22 @@ def segment_matrix(start, end, radius: float) -> np.ndarray:
         start, end: (3,) end points.
         radius: cylinder radius.
     """
-    start = np.asarray(start, dtype=float)
-    end = np.asarray(end, dtype=float)
-    direction = end - start
-    length = float(np.linalg.norm(direction))
-    if length < 1e-12:
-        rotation = np.eye(3)
-        length = 1e-9
-    else:
-        axis = direction / length
-        # rotation whose second column (the cylinder's y axis) is the segment direction
-        basis = complete_rotation(axis[:, None])
-        rotation = np.column_stack([basis[:, 1], basis[:, 0], -basis[:, 2]])
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation * np.array([radius, length, radius])[None, :]
-    matrix[:3, 3] = (start + end) / 2.0
-    return matrix
+    return segment_matrices(np.asarray(start, float)[None], np.asarray(end, float)[None], radius)[0]
+
+
+def decompose_many(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`decompose` of a batch (N, 4, 4): positions (N, 3), quaternions (N, 4), scales (N, 3)."""
+    matrices = np.asarray(matrices, dtype=float)
+    linear = matrices[..., :3, :3]
+    scale = np.sqrt(np.sum(linear * linear, axis=-2))
+    rotation = linear / np.where(scale > 0, scale, 1.0)[..., None, :]
+    c0, c1, c2 = rotation[..., :, 0], rotation[..., :, 1], rotation[..., :, 2]
+    det = np.sum(c0 * _cross(c1, c2), axis=-1)
+    flip = det < 0
+    if np.any(flip):
+        scale[flip, 0] = -scale[flip, 0]
+        rotation[flip, :, 0] = -rotation[flip, :, 0]
+    return matrices[..., :3, 3].copy(), quaternions_xyzw(rotation), scale
 
 
 def decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,33 +160,49 @@ def decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     This is what the browser does with a transform (three.js ``Matrix4.decompose``); an
     animation has to record the three parts as separate tracks.
     """
-    linear = matrix[:3, :3]
-    scale = np.linalg.norm(linear, axis=0)
-    rotation = linear / np.where(scale > 0, scale, 1.0)[None, :]
-    if np.linalg.det(rotation) < 0:
-        scale[0] = -scale[0]
-        rotation[:, 0] = -rotation[:, 0]
-    return matrix[:3, 3].copy(), quaternion_xyzw(rotation), scale
+    position, quaternion, scale = decompose_many(np.asarray(matrix, dtype=float)[None])
+    return position[0], quaternion[0], scale[0]
+
+
+def quaternions_xyzw(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) as (x, y, z, w) of proper rotations (..., 3, 3) (Shepperd)."""
+    m = np.asarray(rotations, dtype=float)
+    shape = m.shape[:-2]
+    m = m.reshape(-1, 3, 3)
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    trace = m00 + m11 + m22
+    first = trace > 0
+    second = ~first & (m00 > m11) & (m00 > m22)
+    third = ~first & ~second & (m11 > m22)
+    fourth = ~(first | second | third)
+    q = np.empty((len(m), 4))
+    for branch, pick in enumerate((first, second, third, fourth)):
+        r = m[pick]
+        if not len(r):
+            continue
+        d = r[:, (0, 1, 2), (0, 1, 2)]
+        diff = (r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1])
+        summ = (r[:, 0, 1] + r[:, 1, 0], r[:, 0, 2] + r[:, 2, 0], r[:, 1, 2] + r[:, 2, 1])
+        if branch == 0:
+            s = 2.0 * np.sqrt(d.sum(axis=1) + 1.0)
+            columns = (diff[0] / s, diff[1] / s, diff[2] / s, s / 4)
+        elif branch == 1:
+            s = 2.0 * np.sqrt(1.0 + d[:, 0] - d[:, 1] - d[:, 2])
+            columns = (s / 4, summ[0] / s, summ[1] / s, diff[0] / s)
+        elif branch == 2:
+            s = 2.0 * np.sqrt(1.0 + d[:, 1] - d[:, 0] - d[:, 2])
+            columns = (summ[0] / s, s / 4, summ[2] / s, diff[1] / s)
+        else:
+            s = 2.0 * np.sqrt(1.0 + d[:, 2] - d[:, 0] - d[:, 1])
+            columns = (summ[1] / s, summ[2] / s, s / 4, diff[2] / s)
+        q[pick] = np.column_stack(columns)
+    q /= np.sqrt(np.sum(q * q, axis=1, keepdims=True))
+    return q.reshape(*shape, 4)
 
 
 def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a proper rotation matrix (Shepperd's method)."""
-    m = rotation
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0:
-        s = 2.0 * np.sqrt(trace + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
-    q = np.asarray(q, dtype=float)
-    return q / np.linalg.norm(q)
+    return quaternions_xyzw(np.asarray(rotation, dtype=float)[None])[0]
 
 
 def resample_polyline(points: np.ndarray, count: int) -> np.ndarray:

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import atexit
 import base64
+import functools
 import math
 import os
 import re
 import selectors
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import warnings
 import weakref
@@ -25,7 +29,7 @@ with warnings.catch_warnings():  # meshcat's server module imports a deprecated 
     warnings.simplefilter("ignore", DeprecationWarning)
     import meshcat
     import meshcat.geometry as g
-    from meshcat.animation import Animation, AnimationClip
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.commands import Delete, SetAnimation, SetProperty, SetTransform
     from meshcat.path import Path as MeshcatPath
     from meshcat.visualizer import ViewerWindow
@@ -81,7 +85,10 @@ class ViewerWarning(UserWarning):
 # Run in a fresh interpreter (``python -c``) so that it imports meshcat only, not avoidman.
 # meshcat's own server binds its web port on every interface (tornado's default); this one
 # forces 127.0.0.1, searches free ports upwards from the given ones and stops when its parent
-# process is gone.
+# process is gone. It also takes many commands in one request (``BATCH``, then type, path and
+# data frames for each), handled one by one as meshcat does, with one reply: a frame of a
+# viewer of ours costs the server one request, not one per node.
+BATCH = b"avoidman.batch"
 _SERVER_SCRIPT = r"""
 import os, sys
 import tornado.ioloop
@@ -89,6 +96,12 @@ from meshcat.servers import zmqserver
 
 HOST = sys.argv[1]
 web_port, zmq_port, parent = (int(a) for a in sys.argv[2:5])
+BATCH = sys.argv[5].encode()
+
+
+class Quiet:
+    def send(self, *args, **kwargs):
+        pass
 
 
 class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
@@ -97,6 +110,19 @@ class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
         listen = app.listen
         app.listen = lambda port, **kwargs: listen(port, address=HOST, **kwargs)
         return app
+
+    def handle_zmq(self, frames):
+        # BATCH, then (type, path, data) triples: meshcat's own handling of each, one reply
+        if frames[0] != BATCH:
+            return super().handle_zmq(frames)
+        socket, self.zmq_socket = self.zmq_socket, Quiet()
+        try:
+            for k in range(1, len(frames) - 2, 3):
+                if frames[k].decode("utf-8") in zmqserver.MESHCAT_COMMANDS:
+                    super().handle_zmq(frames[k : k + 3])
+        finally:
+            self.zmq_socket = socket
+        socket.send(b"ok")
 
 
 zmqserver.DEFAULT_FILESERVER_PORT = web_port
@@ -143,6 +169,7 @@ def start_server(
         str(DEFAULT_WEB_PORT if port is None else int(port)),
         str(DEFAULT_ZMQ_PORT if zmq_port is None else int(zmq_port)),
         str(os.getpid()),
+        BATCH.decode(),
     ]
     proc = subprocess.Popen(
         args,
@@ -188,85 +215,169 @@ class _Connection(ViewerWindow):
     """Where meshcat commands go: a local copy of the scene tree and, while live, a server.
 
     The local tree mirrors what the server stores, so that a static HTML file can be made with
-    or without a server (after a failure, or headless from the start). A failing server (a
-    timeout or any ZeroMQ error) warns once and the connection goes on local-only.
+    or without a server (after a failure, or headless from the start); it is updated at once.
+    The server is fed by a :class:`_Sender` thread, so that sending never blocks the caller. A
+    failing server (a timeout or any ZeroMQ error) warns once and the connection goes on
+    local-only; a failure found by the sender thread is reported (warned) by the next call from
+    the viewer's own thread (:meth:`report`). ``batch``: the server takes batched requests (one
+    started by :func:`start_server`).
     """
 
-    def __init__(self, zmq_url: str | None, web_url: str | None, timeout: float) -> None:
+    def __init__(
+        self,
+        zmq_url: str | None,
+        web_url: str | None,
+        timeout: float,
+        server_proc: subprocess.Popen | None = None,
+        batch: bool = False,
+    ) -> None:
         # ViewerWindow.__init__ would start a server and print; set its fields here instead.
         from meshcat.servers.tree import SceneTree
 
-        self.server_proc = None
+        self.server_proc = server_proc
         self.zmq_url = zmq_url
         self.web_url = web_url
         self.zmq_socket = None
         self.timeout = float(timeout)
         self.tree = SceneTree()
+        self._nodes: dict[str, object] = {}
         self.live = False
         self.failure: str | None = None
         self.sent = 0
-        if zmq_url is not None:
+        self.sender: _Sender | None = None
+        self.batch = batch
+        self._state = threading.Lock()
+        self._unreported = False
+        self._serial = 0
+        if zmq_url is None:
+            return
+        self.live = True
+        if web_url is None:
             self.connect_zmq()
-            self.live = True
-            if web_url is None:
-                try:
-                    self.web_url = self.request_web_url()
-                except Exception as error:
-                    self.fail(f"no answer from the meshcat server at {zmq_url} ({error!r})")
-                    return
-                self.connect_zmq()  # as meshcat does: reconnect after asking for the URL
+            try:
+                self.web_url = self.request_web_url()
+            except Exception as error:
+                self.fail(f"no answer from the meshcat server at {zmq_url} ({error!r})")
+                return
+            finally:  # as meshcat does: a new socket after asking for the URL (the sender's)
+                self._close_socket()
+        self.sender = _Sender(self)
 
     def connect_zmq(self) -> None:
-        if self.zmq_socket is not None:
-            self.zmq_socket.close(linger=0)
+        self._close_socket()
         self.zmq_socket = self.context.socket(zmq.REQ)
         self.zmq_socket.setsockopt(zmq.LINGER, 0)
         self.zmq_socket.setsockopt(zmq.RCVTIMEO, int(self.timeout * 1000))
         self.zmq_socket.setsockopt(zmq.SNDTIMEO, int(self.timeout * 1000))
         self.zmq_socket.connect(self.zmq_url)
 
-    def fail(self, reason: str) -> None:
-        """Go local-only for good, with one warning."""
-        if self.live:
-            warnings.warn(
-                f"meshcat viewer: {reason}; going on headless", ViewerWarning, stacklevel=4
-            )
-        self.live = False
-        self.failure = reason
+    def _close_socket(self) -> None:
         if self.zmq_socket is not None:
             self.zmq_socket.close(linger=0)
             self.zmq_socket = None
 
+    # ----------------------------------------------------------------- failures
+    def fail(self, reason: str, stacklevel: int = 4) -> None:
+        """Go local-only for good, with one warning (from the calling thread)."""
+        if self._lose(reason, unreported=False):
+            _warn(reason, stacklevel + 1)
+        else:
+            self.report(stacklevel + 1)
+        self._close_socket()
+        if self.sender is not None:
+            self.sender.stop(wait=False)
+
+    def lost(self, reason: str) -> None:
+        """Go local-only for good; the warning waits for :meth:`report` (sender thread)."""
+        self._lose(reason, unreported=True)
+
+    def _lose(self, reason: str, unreported: bool) -> bool:
+        with self._state:
+            first = self.live
+            self.live = False
+            if first:
+                self.failure = reason
+                self._unreported = unreported
+            return first
+
+    def report(self, stacklevel: int = 3) -> None:
+        """Warn about a failure the sender thread found, once."""
+        if self._unreported:
+            with self._state:
+                unreported, self._unreported = self._unreported, False
+            if unreported:
+                _warn(self.failure, stacklevel + 1)
+
+    def check_server(self) -> bool:
+        """Whether the connection is live; a server process of ours that exited fails it."""
+        if self._unreported:
+            self.report(4)
+        if not self.live:
+            return False
+        proc = self.server_proc
+        if proc is not None and proc.poll() is not None:
+            self.fail(f"the meshcat server exited (code {proc.returncode})", stacklevel=5)
+            return False
+        return True
+
+    # ----------------------------------------------------------------- commands
     def send(self, command, *, local: bool = True, live: bool = True) -> None:
-        data = command.lower()
+        if isinstance(command, SetAnimation):  # long recordings: no lowered dictionaries
+            data = {"type": "set_animation", "path": ""}
+            packed = _pack_set_animation(command)
+        else:
+            data = command.lower()
+            packed = umsgpack.packb(data)
         kind, path = data["type"], data["path"]
-        packed = umsgpack.packb(data)
         if local:
             self._store(kind, path, packed)
-        if live and self.live:
-            if self.server_proc is not None and self.server_proc.poll() is not None:
-                self.fail(f"the meshcat server exited (code {self.server_proc.returncode})")
-                return
-            try:
-                self.zmq_socket.send_multipart([kind.encode(), path.encode(), packed])
-                self.zmq_socket.recv()
-                self.sent += 1
-            except Exception as error:
-                self.fail(f"lost the meshcat server at {self.zmq_url} ({error!r})")
+        if live and self.check_server():
+            if kind == "set_transform":
+                key = (kind, path)
+            elif kind == "set_property":
+                key = (kind, path, data.get("property"))
+            else:  # objects, deletions, animations: kept in order, never merged
+                self._serial += 1
+                key = self._serial
+            self.sender.submit([(key, (kind.encode(), path.encode(), packed))])
+
+    def send_transforms(self, paths: Sequence[str], matrices: np.ndarray) -> None:
+        """Many ``set_transform`` commands at once: full paths and matrices (k, 4, 4)."""
+        packed = _pack_transforms(paths, matrices)
+        store = self._store
+        for path, data in zip(paths, packed, strict=True):
+            store("set_transform", path, data)
+        if self.check_server():
+            self.sender.submit(
+                [
+                    (("set_transform", path), (b"set_transform", path.encode(), data))
+                    for path, data in zip(paths, packed, strict=True)
+                ]
+            )
+
+    def flush(self, timeout: float | None = None) -> bool:
+        """Wait until every command sent so far has reached the server (or it failed)."""
+        if self.sender is not None and self.live:
+            self.sender.flush(timeout)
+        self.report(4)
+        return self.live and (self.sender is None or self.sender.idle())
 
     def _store(self, kind: str, path: str, packed: bytes) -> None:
         """Apply a command to the local tree exactly as meshcat's server does."""
         from meshcat.servers.tree import SceneTree, find_node
 
-        entries = [p for p in path.split("/") if p]
         if kind == "delete":
+            self._nodes.clear()
+            entries = [p for p in path.split("/") if p]
             if entries:
                 parent = find_node(self.tree, entries[:-1])
                 parent.pop(entries[-1], None)
             else:
                 self.tree = SceneTree()
             return
-        node = find_node(self.tree, entries)
+        node = self._nodes.get(path)
+        if node is None:
+            node = self._nodes[path] = find_node(self.tree, [p for p in path.split("/") if p])
         if kind == "set_transform":
             node.transform = packed
         elif kind == "set_object":
@@ -296,11 +407,367 @@ class _Connection(ViewerWindow):
         script = script.read_text(encoding="utf-8")
         return _HTML_TEMPLATE.format(mainminjs=script, commands="".join(commands))
 
-    def close(self) -> None:
-        if self.zmq_socket is not None:
-            self.zmq_socket.close(linger=0)
-            self.zmq_socket = None
+    def close(self, flush: bool = False) -> None:
+        """Stop sending (after delivering what is pending, with ``flush``); local-only after."""
+        if self.sender is not None:
+            if flush and self.live:
+                self.sender.flush(self.timeout)
+            self.sender.stop()
+        self.report(4)
+        self._close_socket()
         self.live = False
+
+
+def _warn(reason: str, stacklevel: int) -> None:
+    warnings.warn(f"meshcat viewer: {reason}; going on headless", ViewerWarning, stacklevel)
+
+
+class _Sender:
+    """The thread that feeds the meshcat server, so that the viewer never waits for it.
+
+    Commands wait in one ordered table keyed by what they set — a node's transform, one of its
+    properties — so that a newer command replaces an older one still waiting: the thread always
+    sends the latest state of every node, however far the simulation runs ahead. Commands that
+    cannot be merged (objects, deletions, animations) keep their own keys and their order.
+
+    The thread takes the whole table at once and sends it pipelined (up to :attr:`WINDOW`
+    requests in flight on a DEALER socket, which meshcat's REP server answers in order), so a
+    frame costs one network round trip rather than one per node; a server this module started
+    takes many commands per request (``BATCH``), so a frame is one request. A reply missing for
+    ``timeout`` seconds, a ZeroMQ error or an exited server process of ours loses the
+    connection (:meth:`_Connection.lost`); the thread then ends and drops what is waiting.
+
+    It is a daemon thread; :meth:`stop` ends it (the viewer's close, its finalizer and
+    interpreter exit call it).
+    """
+
+    WINDOW = 64
+    """Most requests in flight at once (ZeroMQ's default high-water mark is 1000)."""
+    BATCH_COMMANDS = 512
+    BATCH_BYTES = 4 << 20
+    """Most commands and bytes in one request to a server of ours (which takes batches)."""
+    SLICE = 0.05
+    """Seconds between checks of the stop flag and the server process while waiting."""
+
+    def __init__(self, conn: _Connection) -> None:
+        self.conn = conn
+        self._cond = threading.Condition()
+        self._pending: dict = {}
+        self._busy = False
+        self._stopping = False
+        self._abort = False
+        self._done = False
+        self.thread = threading.Thread(
+            target=self._run, name="avoidman-meshcat-sender", daemon=True
+        )
+        self.thread.start()
+        _SENDERS.add(self)
+
+    def submit(self, items) -> None:
+        """Queue ``(key, (kind, path, packed))`` items, replacing waiting ones with their key."""
+        with self._cond:
+            if self._done or self._stopping:
+                return
+            pending = self._pending
+            for key, message in items:
+                pending.pop(key, None)  # the newest goes last: after what it depends on
+                pending[key] = message
+            self._cond.notify()
+
+    def idle(self) -> bool:
+        with self._cond:
+            return not self._pending and not self._busy
+
+    def flush(self, timeout: float | None = None) -> bool:
+        """Wait until nothing is waiting or being sent (or the thread ended); True if so."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._cond:
+            while (self._pending or self._busy) and not self._done:
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    return False
+                self._cond.wait(remaining)
+            return not self._pending and not self._busy
+
+    def stop(self, wait: bool = True, timeout: float = 2.0) -> None:
+        """End the thread now (what is still waiting is dropped)."""
+        with self._cond:
+            self._stopping = self._abort = True
+            self._pending.clear()
+            self._cond.notify_all()
+        if wait and self.thread.is_alive() and threading.current_thread() is not self.thread:
+            self.thread.join(timeout)
+
+    def _run(self) -> None:
+        conn = self.conn
+        socket = None
+        try:
+            socket = conn.context.socket(zmq.DEALER)
+            socket.setsockopt(zmq.LINGER, 0)
+            socket.setsockopt(zmq.SNDTIMEO, int(conn.timeout * 1000))
+            socket.connect(conn.zmq_url)
+            while True:
+                with self._cond:
+                    while not self._pending and not self._stopping:
+                        self._cond.wait()
+                    if self._stopping:
+                        break
+                    batch = list(self._pending.values())
+                    self._pending = {}
+                    self._busy = True
+                ok = self._send(socket, batch)
+                with self._cond:
+                    self._busy = False
+                    self._cond.notify_all()
+                if not ok:
+                    break
+        except Exception as error:  # never let the thread die silently
+            conn.lost(f"lost the meshcat server at {conn.zmq_url} ({error!r})")
+        finally:
+            if socket is not None:
+                socket.close(linger=0)
+            with self._cond:
+                self._done = True
+                self._busy = False
+                self._pending.clear()
+                self._cond.notify_all()
+            _SENDERS.discard(self)
+
+    def _requests(self, batch: list) -> list[tuple[list[bytes], int]]:
+        """The requests for a batch of commands: (frames, number of commands) each."""
+        if not self.conn.batch:
+            return [([b"", kind, path, packed], 1) for kind, path, packed in batch]
+        requests, frames, size = [], [b"", BATCH], 0
+        for kind, path, packed in batch:
+            if len(frames) > 2 and (
+                len(frames) >= 2 + 3 * self.BATCH_COMMANDS or size + len(packed) > self.BATCH_BYTES
+            ):
+                requests.append((frames, (len(frames) - 2) // 3))
+                frames, size = [b"", BATCH], 0
+            frames += (kind, path, packed)
+            size += len(packed)
+        requests.append((frames, (len(frames) - 2) // 3))
+        return requests
+
+    def _send(self, socket, batch: list) -> bool:
+        """Send a batch pipelined; False when the connection is lost or the thread stops."""
+        conn = self.conn
+        proc = conn.server_proc
+        requests = self._requests(batch)
+        total = len(requests)
+        done = sent = 0
+        while done < total:
+            while sent < total and sent - done < self.WINDOW:
+                try:
+                    socket.send_multipart(requests[sent][0])
+                except zmq.Again:
+                    conn.lost(f"lost the meshcat server at {conn.zmq_url} (it takes no more)")
+                    return False
+                sent += 1
+            try:  # replies to a pipelined batch mostly wait already
+                socket.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                deadline = time.monotonic() + conn.timeout
+                while not socket.poll(int(self.SLICE * 1000), zmq.POLLIN):
+                    if self._abort:
+                        return False
+                    if proc is not None and proc.poll() is not None:
+                        conn.lost(f"the meshcat server exited (code {proc.returncode})")
+                        return False
+                    if time.monotonic() > deadline:
+                        conn.lost(
+                            f"lost the meshcat server at {conn.zmq_url} "
+                            f"(no answer within {conn.timeout:g} s)"
+                        )
+                        return False
+                socket.recv_multipart()
+            conn.sent += requests[done][1]
+            done += 1
+        return True
+
+
+_SENDERS: weakref.WeakSet[_Sender] = weakref.WeakSet()
+
+
+@atexit.register
+def _stop_senders() -> None:
+    """No sender thread outlives the interpreter's own shutdown."""
+    for sender in list(_SENDERS):
+        sender.stop(timeout=1.0)
+
+
+def _msgpack_str(text: str) -> bytes:
+    """A string as msgpack packs it (the encoding ``umsgpack`` uses)."""
+    data = text.encode("utf-8")
+    size = len(data)
+    if size < 32:
+        return bytes([0xA0 | size]) + data
+    if size < 1 << 8:
+        return b"\xd9" + struct.pack(">B", size) + data
+    if size < 1 << 16:
+        return b"\xda" + struct.pack(">H", size) + data
+    return b"\xdb" + struct.pack(">I", size) + data
+
+
+_TRANSFORM_HEADERS: dict[str, bytes] = {}
+
+
+def _transform_header(path: str) -> bytes:
+    header = _TRANSFORM_HEADERS.get(path)
+    if header is None:
+        header = _TRANSFORM_HEADERS[path] = b"".join(
+            [
+                b"\x83",  # a map of 3: type, path, matrix (SetTransform.lower())
+                _msgpack_str("type"),
+                _msgpack_str("set_transform"),
+                _msgpack_str("path"),
+                _msgpack_str(path),
+                _msgpack_str("matrix"),
+                b"\xdc\x00\x10",  # an array of 16
+            ]
+        )
+    return header
+
+
+def _pack_transforms(paths: Sequence[str], matrices: np.ndarray) -> list[bytes]:
+    """``umsgpack.packb(SetTransform(m, path).lower())`` for many matrices in one numpy pass."""
+    matrices = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
+    count = len(matrices)
+    body = np.empty((count, 16, 9), dtype=np.uint8)
+    body[:, :, 0] = 0xCB  # float 64, big-endian: the column-major matrix
+    columns = np.ascontiguousarray(matrices.transpose(0, 2, 1).reshape(count, 16), dtype=">f8")
+    body[:, :, 1:] = columns.view(np.uint8).reshape(count, 16, 8)
+    raw = body.tobytes()
+    size = 16 * 9
+    return [
+        _transform_header(path) + raw[k * size : (k + 1) * size] for k, path in enumerate(paths)
+    ]
+
+
+def _msgpack_header(size: int, fix: int, limit: int, codes: bytes) -> bytes:
+    if size < limit:
+        return bytes([fix | size])
+    if size < 1 << 16:
+        return codes[:1] + struct.pack(">H", size)
+    return codes[1:] + struct.pack(">I", size)
+
+
+def _msgpack_scalar(value) -> bytes:
+    """A str, bool, int or float as ``umsgpack`` packs it."""
+    if isinstance(value, str):
+        return _msgpack_str(value)
+    if isinstance(value, bool):
+        return b"\xc3" if value else b"\xc2"
+    if isinstance(value, int) and 0 <= value < 1 << 32:
+        return _msgpack_uints(np.array([value]))[0]
+    if isinstance(value, float):
+        return struct.pack(">Bd", 0xCB, value)
+    return umsgpack.packb(value)
+
+
+def _msgpack_uints(values: np.ndarray) -> list[bytes]:
+    """Non-negative integers below 2**32 as msgpack's shortest encodings."""
+    out = []
+    for v in values.tolist():
+        if v < 128:
+            out.append(bytes([v]))
+        elif v < 1 << 8:
+            out.append(b"\xcc" + struct.pack(">B", v))
+        elif v < 1 << 16:
+            out.append(b"\xcd" + struct.pack(">H", v))
+        else:
+            out.append(b"\xce" + struct.pack(">I", v))
+    return out
+
+
+_KEY_TIME = b"\x82" + _msgpack_str("time")
+_KEY_VALUE = _msgpack_str("value")
+
+
+def _pack_keys(frames: list, values: list) -> bytes | None:
+    """The ``keys`` of an animation track, ``[{"time": f, "value": v}, ...]``, in numpy passes.
+
+    Handles what recordings hold: frames as non-negative ints, values all bools or all equally
+    long lists of floats. Anything else gives None (for ``umsgpack``).
+    """
+    count = len(frames)
+    if count == 0:
+        return b""
+    f = np.asarray(frames)
+    if f.dtype.kind not in "iu" or f.min() < 0 or f.max() >= 1 << 32 or np.any(f[1:] < f[:-1]):
+        return None
+    if all(type(v) is bool for v in values):
+        tail = np.where(np.asarray(values, dtype=bool), 0xC3, 0xC2).astype(np.uint8)[:, None]
+    elif all(type(v) is list for v in values):
+        try:
+            v = np.asarray(values)
+        except ValueError:
+            return None
+        if v.dtype != np.float64 or v.ndim != 2 or v.shape[1] >= 16:
+            return None
+        d = v.shape[1]
+        tail = np.empty((count, 1 + 9 * d), dtype=np.uint8)
+        tail[:, 0] = 0x90 | d
+        floats = tail[:, 1:].reshape(count, d, 9)
+        floats[:, :, 0] = 0xCB
+        floats[:, :, 1:] = np.ascontiguousarray(v, dtype=">f8").view(np.uint8).reshape(count, d, 8)
+    else:
+        return None
+    # frames are sorted, so each integer width covers one run of keys
+    widths = np.select([f < 128, f < 1 << 8, f < 1 << 16], [1, 2, 3], 5)
+    time_key = np.frombuffer(_KEY_TIME, dtype=np.uint8)
+    value_key = np.frombuffer(_KEY_VALUE, dtype=np.uint8)
+    parts = []
+    for width, code in ((1, None), (2, 0xCC), (3, 0xCD), (5, 0xCE)):
+        pick = np.flatnonzero(widths == width)
+        if not len(pick):
+            continue
+        k = len(pick)
+        big = f[pick].astype(">u4").view(np.uint8).reshape(k, 4)
+        number = big[:, 4 - width :] if code is None else big[:, 5 - width :]
+        row = np.empty((k, len(time_key) + width + len(value_key) + tail.shape[1]), np.uint8)
+        row[:, : len(time_key)] = time_key
+        at = len(time_key)
+        if code is not None:
+            row[:, at] = code
+            row[:, at + 1 : at + width] = number
+        else:
+            row[:, at] = number[:, 0]
+        at += width
+        row[:, at : at + len(value_key)] = value_key
+        row[:, at + len(value_key) :] = tail[pick]
+        parts.append((pick[0], row.tobytes()))
+    parts.sort()
+    return b"".join(part for _, part in parts)
+
+
+def _pack_set_animation(command: SetAnimation) -> bytes:
+    """``umsgpack.packb(command.lower())`` without building the lowered dictionaries.
+
+    A long recording holds hundreds of thousands of keys; they are packed track by track with
+    numpy (:func:`_pack_keys`), the same bytes ``umsgpack`` makes.
+    """
+    s = _msgpack_str
+    out = [b"\x84", s("type"), s("set_animation"), s("animations")]
+    clips = command.animation.clips
+    out.append(_msgpack_header(len(clips), 0x90, 16, b"\xdc\xdd"))
+    for path, clip in clips.items():
+        out += [b"\x82", s("path"), s(path.lower()), s("clip"), b"\x83"]
+        out += [s("fps"), _msgpack_scalar(clip.fps), s("name"), s(str(clip.name)), s("tracks")]
+        out.append(_msgpack_header(len(clip.tracks), 0x90, 16, b"\xdc\xdd"))
+        for track in clip.tracks.values():
+            out += [b"\x83", s("name"), s("." + track.name), s("type"), s(str(track.jstype))]
+            out += [s("keys"), _msgpack_header(len(track.frames), 0x90, 16, b"\xdc\xdd")]
+            keys = _pack_keys(track.frames, track.values)
+            if keys is None:
+                keys = b"".join(
+                    umsgpack.packb({"time": f, "value": v})
+                    for f, v in zip(track.frames, track.values, strict=True)
+                )
+            out.append(keys)
+    out += [s("options"), b"\x82", s("play"), _msgpack_scalar(command.play)]
+    out += [s("repetitions"), _msgpack_scalar(command.repetitions), s("path"), s("")]
+    return b"".join(out)
 
 
 def _fetch_command(data: bytes) -> str:
@@ -344,19 +811,17 @@ class _Collector:
     """Stands in for ``meshcat.Visualizer`` so that Pinocchio's placements can be collected."""
 
     def __init__(self) -> None:
-        self.transforms: list[tuple[str, np.ndarray]] = []
+        self.paths: list[str] = []
+        self.matrices: list[np.ndarray] = []
+        self._path = ""
 
-    def __getitem__(self, path: str) -> _CollectorNode:
-        return _CollectorNode(self, path)
-
-
-class _CollectorNode:
-    def __init__(self, owner: _Collector, path: str) -> None:
-        self.owner = owner
-        self.path = path
+    def __getitem__(self, path: str) -> _Collector:
+        self._path = path
+        return self
 
     def set_transform(self, matrix) -> None:
-        self.owner.transforms.append((self.path, np.array(matrix, dtype=float)))
+        self.paths.append(self._path)
+        self.matrices.append(matrix)
 
     def set_property(self, key, value) -> None:  # pragma: no cover - unused by display()
         pass
@@ -383,11 +848,13 @@ class Viewer:
     manipulability ellipsoids (``show_manipulability``); see :data:`LEGEND`.
 
     Each ellipsoid is one unit sphere created once; a frame only sends transforms (and a
-    visibility change where the kind changes). :meth:`display` drops updates that come faster
-    than ``max_rate`` per second (it never sleeps), can record frames into a meshcat animation
-    (:meth:`start_recording`) and never raises because of the viewer: a server that cannot start
-    or stops answering warns once (:class:`ViewerWarning`) and the viewer goes on headless,
-    still able to :meth:`export_html`.
+    visibility change where the kind changes), computed for all nodes in a few numpy passes.
+    :meth:`display` drops updates that come faster than ``max_rate`` per second (it never
+    sleeps) and never waits for the server: a sender thread delivers the newest state of every
+    node, newer frames replacing older ones still waiting (:meth:`flush` waits for it). It can
+    record frames into a meshcat animation (:meth:`start_recording`) and never raises because of
+    the viewer: a server that cannot start or stops answering warns once (:class:`ViewerWarning`)
+    and the viewer goes on headless, still able to :meth:`export_html`.
 
     Args:
         robot: a loaded :class:`~avoidman.kinematics.Robot`.
@@ -445,12 +912,21 @@ class Viewer:
         self._server = None
         self._finalizer = None
         self._conn = self._connect(zmq_url, port, live, timeout)
+        if self._conn.sender is not None:  # the sender thread ends with the viewer at the latest
+            weakref.finalize(self, self._conn.sender.stop)
         self._vis = meshcat.Visualizer(window=self._conn)
+        self._root = self._vis.path.lower()
+        self._full_paths: dict[str, str] = {}
         self._sent_transforms: dict[str, np.ndarray] = {}
+        self._last_paths: tuple[str, ...] | None = None
+        self._last_matrices: np.ndarray | None = None
         self._visible: dict[str, bool] = {}
-        self._overlay_transforms: dict[str, np.ndarray] = {}
+        self._overlays: dict[str, tuple[tuple[str, ...], np.ndarray]] = {}
+        self._staged: dict[str, tuple] = {}  # cylinders to compute: paths, starts, ends, radius
         self._overlay_visible: dict[str, bool] = {}
         self._ghost_count = 0
+        self._ghost_input: np.ndarray | None = None
+        self._window_input: np.ndarray | None = None
         self._pending_ghosts = None
         self._pending_window = None
         self._window_ready = False
@@ -459,12 +935,21 @@ class Viewer:
         self._last_time = -math.inf
         self._last_q: np.ndarray | None = None
         self._last_analysis = None
-        self._frame_extent: np.ndarray | None = None
+        self._extent: tuple[np.ndarray, list[np.ndarray]] | None = None  # tips, ellipsoids
         self._scene_points: dict[str, np.ndarray] = {}
         self._recording: _Recording | None = None
-        self.animation: Animation | None = None
+        self._animation: Animation | None = None
         self.frames_drawn = 0
         self.frames_dropped = 0
+        n = robot.n
+        self._link_paths = {
+            group: tuple(f"{group}/link_{i}" for i in range(1, n + 1))
+            for group in ("avoidance", "manipulability", "robot/sticks")
+        }
+        self._kind_paths = [
+            (f"avoidance/link_{i}/complete", f"avoidance/link_{i}/partial") for i in range(1, n + 1)
+        ]
+        self._window_paths = tuple(f"window/seg_{k}" for k in range(WINDOW_SEGMENTS))
 
         self._robot_viz = None
         self.set_background()
@@ -502,18 +987,19 @@ class Viewer:
             return conn
         self._server = proc
         self._finalizer = weakref.finalize(self, _stop_process, proc)
-        conn = _Connection(zmq_address, web_url, timeout)
-        conn.server_proc = proc  # a dead server is noticed at once, without waiting for timeout
-        return conn
+        # with its process known, a dead server is noticed at once, without waiting for timeout
+        return _Connection(zmq_address, web_url, timeout, server_proc=proc, batch=True)
 
     @property
     def url(self) -> str | None:
         """The browser URL of the live view (None when headless)."""
+        self._conn.report()
         return self._conn.web_url if self._conn.live else None
 
     @property
     def live(self) -> bool:
         """Whether updates reach a meshcat server (False after a failure or with live=False)."""
+        self._conn.report()
         return self._conn.live
 
     @property
@@ -526,9 +1012,26 @@ class Viewer:
         """The meshcat server subprocess this viewer started (None when it connected to one)."""
         return self._server
 
+    def flush(self, timeout: float | None = None) -> bool:
+        """Wait until everything drawn so far has reached the server (sending runs in a thread).
+
+        :meth:`display` never waits for the server; call this before looking at the browser
+        (a screenshot, say). Returns whether the view is live and up to date; a server lost
+        meanwhile warns (once) and gives False.
+
+        Args:
+            timeout: seconds to wait at most (None: until done; each reply still counts as lost
+                after the viewer's ``timeout``).
+        """
+        return self._conn.flush(timeout)
+
     def close(self) -> None:
-        """Stop the server this viewer started; the viewer is headless afterwards."""
-        self._conn.close()
+        """Stop the sender thread and the server this viewer started; headless afterwards.
+
+        With a server of someone else's (``zmq_url``) what is still waiting is delivered first
+        (for at most the viewer's ``timeout``).
+        """
+        self._conn.close(flush=self._server is None)
         if self._finalizer is not None:
             self._finalizer()
 
@@ -547,6 +1050,12 @@ class Viewer:
 
     def _path(self, relative: str) -> MeshcatPath:
         return self._vis.path.append(relative)
+
+    def _full_path(self, relative: str) -> str:
+        full = self._full_paths.get(relative)
+        if full is None:
+            full = self._full_paths[relative] = self._path(relative).lower()
+        return full
 
     # ------------------------------------------------------------------ objects
     def _load_robot(self) -> None:
@@ -601,11 +1110,23 @@ class Viewer:
             self._visible[relative] = flag
             self._send(SetProperty("visible", flag, self._path(relative)))
 
-    def _set_transform(self, relative: str, matrix: np.ndarray) -> None:
-        last = self._sent_transforms.get(relative)
-        if last is None or not np.array_equal(last, matrix):
-            self._sent_transforms[relative] = matrix
-            self._send(SetTransform(matrix, self._path(relative)))
+    def _send_transforms(self, paths: tuple[str, ...], matrices: np.ndarray) -> None:
+        """Send the transforms (k, 4, 4) of nodes that changed since they were last sent."""
+        if not paths:
+            return
+        if paths == self._last_paths:
+            previous = self._last_matrices
+        else:
+            sent = self._sent_transforms
+            previous = np.stack([sent.get(p, _UNSENT) for p in paths])
+        changed = np.flatnonzero(np.any(matrices != previous, axis=(1, 2)))  # NaN: never sent
+        if len(changed):
+            sent = self._sent_transforms
+            for k in changed.tolist():
+                sent[paths[k]] = matrices[k]
+            full = [self._full_path(paths[k]) for k in changed.tolist()]
+            self._conn.send_transforms(full, matrices[changed])
+        self._last_paths, self._last_matrices = paths, matrices
 
     # ------------------------------------------------------------------ inspection
     def node_transform(self, relative: str) -> np.ndarray | None:
@@ -718,11 +1239,13 @@ class Viewer:
 
     def _frame_points(self) -> np.ndarray:
         """The last shape's tips and the bounding-box corners of its drawn ellipsoids."""
-        points = [
-            self._frame_extent
-            if self._frame_extent is not None
-            else np.asarray(self.robot.tip_positions(np.zeros(self.robot.n)), dtype=float)
-        ]
+        if self._extent is None:
+            points = [np.asarray(self.robot.tip_positions(np.zeros(self.robot.n)), dtype=float)]
+        else:
+            tips, groups = self._extent
+            ellipsoids = np.concatenate([*groups, np.zeros((0, 4, 4))])
+            corners = _CUBE_CORNERS @ ellipsoids[:, :3, :3].transpose(0, 2, 1)
+            points = [tips, (corners + ellipsoids[:, None, :3, 3]).reshape(-1, 3)]
         return np.vstack(points + list(self._scene_points.values()))
 
     # ------------------------------------------------------------------ frames
@@ -737,6 +1260,9 @@ class Viewer:
         window=None,
     ) -> bool:
         """Show the robot at q with its ellipsoids (and the staged window and ghosts).
+
+        It returns at once: the frame goes to the local scene (and the recording), and a sender
+        thread delivers the newest state to the server when it can (see :meth:`flush`).
 
         Args:
             q: (n,) configuration.
@@ -759,6 +1285,7 @@ class Viewer:
             raise ValueError(
                 f"q must be one configuration of shape ({self.robot.n},), got {q.shape}"
             )
+        self._conn.report()
         now = time.monotonic()
         due = force or now - self._last_time >= self._interval
         frame = self._recording.frame(t, now) if self._recording is not None else None
@@ -775,10 +1302,9 @@ class Viewer:
         if self._pending_window is not None:
             window, self._pending_window = self._pending_window, None
             self.show_window(window)
-        transforms, visible = self._frame(q, analysis)
+        paths, matrices, visible = self._frame(q, analysis)
         if due:
-            for relative, matrix in transforms:
-                self._set_transform(relative, matrix)
+            self._send_transforms(paths, matrices)
             for relative, flag in visible.items():
                 self._set_visible(relative, flag)
             self._last_time = now
@@ -786,7 +1312,7 @@ class Viewer:
             if not self._camera_set:
                 self.fit_camera()
         if frame is not None:
-            self._recording.add(frame, transforms, visible)
+            self._recording.add(frame, paths, matrices, visible)
         return True
 
     def refresh(self) -> None:
@@ -794,22 +1320,29 @@ class Viewer:
         if self._last_q is not None:
             self.display(self._last_q, self._last_analysis, force=True)
         else:
-            for relative, matrix in self._overlay_transforms.items():
-                self._set_transform(relative, matrix)
+            paths, matrices = self._overlay_frame()
+            self._send_transforms(paths, matrices)
             for relative, flag in self._overlay_visible.items():
                 self._set_visible(relative, flag)
 
-    def _frame(self, q: np.ndarray, analysis) -> tuple[list, dict]:
-        """Transforms and visibility flags of one frame (nothing is sent here)."""
-        transforms: list[tuple[str, np.ndarray]] = []
+    def _overlay_frame(self) -> tuple[tuple[str, ...], np.ndarray]:
+        groups = list(self._overlay_groups())
+        paths = tuple(p for group_paths, _ in groups for p in group_paths)
+        if not groups:
+            return paths, np.zeros((0, 4, 4))
+        return paths, np.concatenate([m for _, m in groups])
+
+    def _frame(self, q: np.ndarray, analysis) -> tuple[tuple[str, ...], np.ndarray, dict]:
+        """Node paths, their transforms (k, 4, 4) and visibility flags of one frame (not sent)."""
         visible: dict[str, bool] = {}
         if analysis is None and (self._show_ellipsoids or self._show_manipulability):
             analysis = analyze(self.robot, q)
         self._last_q, self._last_analysis = q.copy(), analysis
         tips = analysis.tips if analysis is not None else self.robot.tip_positions(q)
         tips = np.asarray(tips, dtype=float)
-        transforms += self._robot_transforms(q, tips)
-        n = self.robot.n
+        paths, matrices = self._robot_transforms(q, tips)
+        path_groups, groups = [paths], [matrices]
+        shown = []
         if analysis is not None and self._show_ellipsoids:
             sigma, axes, rank = self._position_ellipsoids(
                 analysis.M,
@@ -818,32 +1351,33 @@ class Viewer:
                 analysis.axes,
                 analysis.rank,
             )
-            for i in range(n):
-                kind = str(analysis.kind[i]) if rank[i] > 0 else "none"
-                visible[f"avoidance/link_{i + 1}/complete"] = kind == "complete"
-                visible[f"avoidance/link_{i + 1}/partial"] = kind == "partial"
-                if rank[i] > 0:
-                    matrix = self._ellipsoid(tips[i + 1], axes[i], sigma[i], rank[i])
-                    transforms.append((f"avoidance/link_{i + 1}", matrix))
+            for (complete, partial), kind, r in zip(
+                self._kind_paths, analysis.kind, np.asarray(rank).tolist(), strict=True
+            ):
+                visible[complete] = r > 0 and kind == "complete"
+                visible[partial] = r > 0 and kind == "partial"
+            shown.append(self._ellipsoid_group("avoidance", tips, axes, sigma, rank))
         if analysis is not None and self._show_manipulability:
             jac = analysis.jacobians
             sigma, axes, rank, _ = ns.avoidance_ellipsoids(jac, analysis.tolerance[..., None])
             sigma, axes, rank = self._position_ellipsoids(
                 jac, analysis.tolerance, sigma, axes, rank
             )
-            for i in range(n):
-                visible[f"manipulability/link_{i + 1}"] = bool(rank[i] > 0)
-                if rank[i] > 0:
-                    matrix = self._ellipsoid(tips[i + 1], axes[i], sigma[i], rank[i])
-                    transforms.append((f"manipulability/link_{i + 1}", matrix))
-        corners = [tips]
-        for relative, matrix in transforms:
-            if relative.startswith(("avoidance/", "manipulability/")):
-                corners.append(_CUBE_CORNERS @ matrix[:3, :3].T + matrix[:3, 3])
-        self._frame_extent = np.vstack(corners)
-        transforms += list(self._overlay_transforms.items())
+            for path, flag in zip(
+                self._link_paths["manipulability"], (rank > 0).tolist(), strict=True
+            ):
+                visible[path] = flag
+            shown.append(self._ellipsoid_group("manipulability", tips, axes, sigma, rank))
+        for group_paths, group in shown:
+            path_groups.append(group_paths)
+            groups.append(group)
+        self._extent = (tips, [group for _, group in shown])
+        for group_paths, group in self._overlay_groups():
+            path_groups.append(group_paths)
+            groups.append(group)
         visible.update(self._overlay_visible)
-        return transforms, visible
+        paths = path_groups[0] if len(path_groups) == 1 else sum(path_groups, ())
+        return paths, np.concatenate(groups), visible
 
     def _position_ellipsoids(self, matrices, tolerance, sigma, axes, rank):
         """Ellipsoids of the position rows of the task (all of them for position tasks)."""
@@ -853,14 +1387,33 @@ class Viewer:
         sigma, axes, rank, _ = ns.avoidance_ellipsoids(rows, np.asarray(tolerance)[..., None])
         return sigma, axes, rank
 
-    def _ellipsoid(self, center, axes, sigma, rank) -> np.ndarray:
-        rotation = shapes.embed_axes(axes, self._world_rows)
-        radii = np.full(3, self.thickness)
-        k = int(rank)
-        radii[:k] = np.maximum(self.ellipsoid_scale * np.asarray(sigma[:k]), self.thickness)
-        return shapes.ellipsoid_matrix(center, rotation, radii)
+    def _ellipsoid_group(self, group, tips, axes, sigma, rank):
+        """Paths and matrices (k, 4, 4) of the ellipsoids of rank > 0 of one kind, in one pass."""
+        rank = np.asarray(rank)
+        matrices = self._ellipsoids(tips[1:], axes, sigma, rank)
+        drawn = rank > 0
+        if drawn.all():
+            return self._link_paths[group], matrices
+        paths = tuple(
+            p for p, flag in zip(self._link_paths[group], drawn.tolist(), strict=True) if flag
+        )
+        return paths, matrices[drawn]
 
-    def _robot_transforms(self, q: np.ndarray, tips: np.ndarray) -> list:
+    def _ellipsoids(self, centers, axes, sigma, rank) -> np.ndarray:
+        """Unit-sphere transforms (n, 4, 4) of n ellipsoids: axes (n, p, p), sigma (n, ≥p)."""
+        axes = np.asarray(axes, dtype=float)
+        p = axes.shape[-1]
+        rotation = shapes.embed_axes(axes, self._world_rows)
+        radii = np.full((len(axes), 3), self.thickness)
+        kept = np.arange(p)[None, :] < np.asarray(rank)[:, None]
+        scaled = np.maximum(
+            self.ellipsoid_scale * np.asarray(sigma, dtype=float)[:, :p], self.thickness
+        )
+        radii[:, :p] = np.where(kept, scaled, self.thickness)
+        return shapes.ellipsoid_matrix(centers, rotation, radii)
+
+    def _robot_transforms(self, q: np.ndarray, tips: np.ndarray):
+        """Paths and transforms (k, 4, 4) of the robot's geometry (or of its sticks)."""
         if self._robot_viz is not None:
             collector = _Collector()
             viewer, self._robot_viz.viewer = self._robot_viz.viewer, collector
@@ -868,12 +1421,14 @@ class Viewer:
                 self._robot_viz.display(self.robot.to_pinocchio(q))
             finally:
                 self._robot_viz.viewer = viewer
-            return collector.transforms
+            paths = tuple(collector.paths)
+            if not paths:
+                return paths, np.zeros((0, 4, 4))
+            return paths, np.asarray(collector.matrices, dtype=float).reshape(-1, 4, 4)
         radius = 0.01 * self.reach
-        return [
-            (f"robot/sticks/link_{i + 1}", shapes.segment_matrix(tips[i], tips[i + 1], radius))
-            for i in range(self.robot.n)
-        ]
+        return self._link_paths["robot/sticks"], shapes.segment_matrices(
+            tips[:-1], tips[1:], radius
+        )
 
     # ------------------------------------------------------------------ scene and overlays
     def show_scene(self, scene) -> None:
@@ -971,12 +1526,12 @@ class Viewer:
         if points is None or len(points) < 2:
             self._overlay_visible["window"] = False
             return
-        p = shapes.resample_polyline(shapes.as_points3(points, "points"), WINDOW_SEGMENTS + 1)
-        radius = 0.006 * self.reach
-        for k in range(WINDOW_SEGMENTS):
-            self._overlay_transforms[f"window/seg_{k}"] = shapes.segment_matrix(
-                p[k], p[k + 1], radius
-            )
+        points = np.asarray(points, dtype=float)
+        last = self._window_input
+        if last is None or last.shape != points.shape or not np.array_equal(last, points):
+            p = shapes.resample_polyline(shapes.as_points3(points, "points"), WINDOW_SEGMENTS + 1)
+            self._staged["window"] = (self._window_paths, p[:-1], p[1:], 0.006 * self.reach)
+            self._window_input = points.copy()
         self._overlay_visible["window"] = True
 
     def show_ghosts(self, configurations: Sequence | np.ndarray | None) -> None:
@@ -985,43 +1540,79 @@ class Viewer:
         Args:
             configurations: list of q (each (n,)) or an array (k, n); None or empty hides them.
         """
+        n = self.robot.n
         if configurations is None or len(configurations) == 0:
-            qs = np.zeros((0, self.robot.n))
+            qs = np.zeros((0, n))
         else:
-            qs = self.robot.check_q(
-                np.asarray(configurations, dtype=float).reshape(-1, self.robot.n)
-            )
-        tips = np.asarray(self.robot.tip_positions(qs), dtype=float) if len(qs) else None
-        material = _material(COLOR_GHOST, opacity=0.35, emissive=0.0)
+            qs = np.asarray(configurations, dtype=float).reshape(-1, n)
+            last = self._ghost_input
+            if last is not None and last.shape == qs.shape and np.array_equal(last, qs):
+                return  # the same shapes as last time: nothing to compute
+            qs = self.robot.check_q(qs)
+        material = None
         while self._ghost_count < len(qs):
-            for i in range(1, self.robot.n + 1):
+            if material is None:
+                material = _material(COLOR_GHOST, opacity=0.35, emissive=0.0)
+            for i in range(1, n + 1):
                 self._vis[f"ghosts/{self._ghost_count}/link_{i}"].set_object(
                     g.Cylinder(1.0, 1.0), material
                 )
             self._ghost_count += 1
-        radius = 0.008 * self.reach
         for k in range(self._ghost_count):
-            shown = k < len(qs)
-            self._overlay_visible[f"ghosts/{k}"] = shown
-            if shown:
-                for i in range(self.robot.n):
-                    self._overlay_transforms[f"ghosts/{k}/link_{i + 1}"] = shapes.segment_matrix(
-                        tips[k, i], tips[k, i + 1], radius
-                    )
+            self._overlay_visible[f"ghosts/{k}"] = k < len(qs)
+        self._ghost_input = qs.copy()
+        if not len(qs):
+            return  # hidden ghosts keep their last transforms
+        if len(qs) <= 8:  # one Pinocchio pass per shape beats the batched numpy chain here
+            tips = np.stack([self.robot.tip_positions(q) for q in qs]).astype(float)
+        else:
+            tips = np.asarray(self.robot.tip_positions(qs), dtype=float)
+        tips = tips.reshape(len(qs), n + 1, 3)
+        starts, ends = tips[:, :-1].reshape(-1, 3), tips[:, 1:].reshape(-1, 3)
+        self._staged["ghosts"] = (_ghost_paths(len(qs), n), starts, ends, 0.008 * self.reach)
+
+    def _overlay_groups(self):
+        """Paths and transforms of the window and the ghosts; staged cylinders in one pass."""
+        if self._staged:
+            staged = list(self._staged.items())
+            self._staged.clear()
+            radii = [np.full(len(starts), radius) for _, (_, starts, _, radius) in staged]
+            matrices = shapes.segment_matrices(
+                np.concatenate([starts for _, (_, starts, _, _) in staged]),
+                np.concatenate([ends for _, (_, _, ends, _) in staged]),
+                np.concatenate(radii),
+            )
+            at = 0
+            for name, (paths, starts, _, _) in staged:
+                self._overlays[name] = (paths, matrices[at : at + len(starts)])
+                at += len(starts)
+        return self._overlays.values()
 
     # ------------------------------------------------------------------ recording and HTML
     def start_recording(self, fps: float = 30.0) -> None:
         """Record every frame drawn or due at ``fps`` into a meshcat animation.
 
         Frames are placed by the ``t`` given to :meth:`display` (simulation time) or else by the
-        wall clock; at most one frame per 1/fps.
+        wall clock; at most one frame per 1/fps. Frames are kept as arrays; the meshcat
+        ``Animation`` is built when asked for (:attr:`animation`, :meth:`stop_recording`,
+        :meth:`export_html`).
         """
         self._recording = _Recording(self._vis.path, _positive(fps, "fps"))
-        self.animation = self._recording.animation
 
     @property
     def recording(self) -> bool:
         return self._recording is not None
+
+    @property
+    def animation(self) -> Animation | None:
+        """The recording as a meshcat ``Animation``: so far while recording, else the last one."""
+        if self._recording is not None:
+            return self._recording.animation()
+        return self._animation
+
+    @animation.setter
+    def animation(self, value: Animation | None) -> None:
+        self._animation = value
 
     def stop_recording(self, play_live: bool = False) -> Animation | None:
         """End the recording; it goes into the exported HTML (and, with ``play_live``, the browser).
@@ -1031,9 +1622,9 @@ class Viewer:
         """
         if self._recording is None:
             return None
-        animation = self._recording.animation
+        animation = self._recording.animation()
         self._recording = None
-        self.animation = animation
+        self._animation = animation
         self._send(SetAnimation(animation, play=True, repetitions=1), live=play_live)
         return animation
 
@@ -1047,7 +1638,7 @@ class Viewer:
             The path written.
         """
         if self._recording is not None:
-            self._send(SetAnimation(self._recording.animation, play=True), live=False)
+            self._send(SetAnimation(self._recording.animation(), play=True), live=False)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(self._vis.static_html(), encoding="utf-8")
@@ -1059,16 +1650,37 @@ class Viewer:
 
 
 class _Recording:
-    """Keys of a meshcat animation, one frame per 1/fps, each value held until it changes."""
+    """Frames of a recording, one per 1/fps, kept as arrays until an animation is asked for.
+
+    A frame costs a few list appends: the node ids of its transforms, the transforms (k, 4, 4)
+    themselves and its visibility flags. Every :attr:`CHUNK` frames the transforms are split,
+    all at once, into position, quaternion and scale (what an animation stores). The meshcat
+    ``Animation`` (:meth:`animation`) keys every track where its value (rounded to 1e-6) changes,
+    with a key just before the change holding the old value, so that the browser's
+    interpolation does not drift between two distant keys; a visibility track starts hidden at
+    frame 0 when its node appears later.
+    """
+
+    CHUNK = 128
+    PROPERTIES = (
+        ("position", "vector3", slice(0, 3)),
+        ("quaternion", "quaternion", slice(3, 7)),
+        ("scale", "vector3", slice(7, 10)),
+    )
 
     def __init__(self, root: MeshcatPath, fps: float) -> None:
         self.root = root
         self.fps = float(fps)
-        self.animation = Animation(default_framerate=self.fps)
         self.start_wall: float | None = None
         self.start_t: float | None = None
         self.last_frame = -1
-        self._last: dict[tuple[str, str], tuple[int, object]] = {}
+        self.frames = 0
+        self._ids: dict[str, int] = {}
+        self._id_cache: dict[tuple[str, ...], np.ndarray] = {}
+        self._raw: list[tuple[int, np.ndarray, np.ndarray]] = []  # frame, ids, matrices
+        self._chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # ids, frames, values
+        self._flags: list[tuple[int, np.ndarray, np.ndarray]] = []  # frame, ids, visible
+        self._built: tuple[int, Animation] | None = None
 
     def frame(self, t, now: float) -> int | None:
         if t is None:
@@ -1082,36 +1694,116 @@ class _Recording:
         frame = math.floor(elapsed * self.fps + 1e-9)
         return frame if frame > self.last_frame else None
 
-    def add(self, frame: int, transforms, visible) -> None:
+    def add(self, frame: int, paths: tuple[str, ...], matrices: np.ndarray, visible) -> None:
         self.last_frame = frame
-        for relative, matrix in transforms:
-            position, quaternion, scale = shapes.decompose(matrix)
-            self._key(frame, relative, "position", "vector3", position)
-            self._key(frame, relative, "quaternion", "quaternion", quaternion)
-            self._key(frame, relative, "scale", "vector3", scale)
-        for relative, flag in visible.items():
-            self._key(frame, relative, "visible", "boolean", bool(flag), initial=False)
+        self.frames += 1
+        if len(paths):
+            self._raw.append((frame, self._node_ids(paths), matrices))
+            if len(self._raw) >= self.CHUNK:
+                self._compact()
+        if visible:
+            keys = tuple(visible)
+            flags = np.fromiter(visible.values(), dtype=bool, count=len(keys))
+            self._flags.append((frame, self._node_ids(keys), flags))
 
-    def _key(self, frame, relative, prop, jstype, value, initial=None) -> None:
-        if not isinstance(value, bool):
-            value = [round(float(v), 6) for v in value]
-        path = self.root.append(relative)
-        clip = self.animation.clips.get(path)
-        if clip is None:
-            clip = self.animation.clips[path] = AnimationClip(fps=self.fps)
-        last = self._last.get((relative, prop))
-        if last is None:
-            if initial is not None and frame > 0:
-                clip.set_property(0, prop, jstype, initial)
-                last = (0, initial)
-        if last is not None:
-            last_frame, last_value = last
-            if last_value == value:
-                return
-            if last_frame < frame - 1:  # hold the old value until just before the change
-                clip.set_property(frame - 1, prop, jstype, last_value)
-        clip.set_property(frame, prop, jstype, value)
-        self._last[(relative, prop)] = (frame, value)
+    def _node_ids(self, paths: tuple[str, ...]) -> np.ndarray:
+        ids = self._id_cache.get(paths)
+        if ids is None:
+            registry = self._ids
+            ids = np.array([registry.setdefault(p, len(registry)) for p in paths], dtype=np.int64)
+            if len(self._id_cache) > 256:
+                self._id_cache.clear()
+            self._id_cache[paths] = ids
+        return ids
+
+    def _compact(self) -> None:
+        """Split the waiting transforms into position, quaternion and scale in one pass."""
+        if not self._raw:
+            return
+        ids = np.concatenate([r[1] for r in self._raw])
+        frames = np.concatenate([np.full(len(r[1]), r[0], dtype=np.int64) for r in self._raw])
+        matrices = np.concatenate([r[2] for r in self._raw])
+        self._raw = []
+        position, quaternion, scale = shapes.decompose_many(matrices)
+        values = np.round(np.concatenate([position, quaternion, scale], axis=1), 6)
+        self._chunks.append((ids, frames, values))
+
+    def animation(self) -> Animation:
+        """The meshcat ``Animation`` of the frames so far (built once per new frames)."""
+        if self._built is not None and self._built[0] == self.frames:
+            return self._built[1]
+        self._compact()
+        tracks: dict[int, dict[str, AnimationTrack]] = {}
+        if self._chunks:
+            ids = np.concatenate([c[0] for c in self._chunks])
+            frames = np.concatenate([c[1] for c in self._chunks])
+            values = np.concatenate([c[2] for c in self._chunks])
+            self._chunks = [(ids, frames, values)]
+            order = np.argsort(ids, kind="stable")  # by node, each in frame order
+            ids, frames, values = ids[order], frames[order], values[order]
+            for prop, jstype, columns in self.PROPERTIES:
+                _add_tracks(tracks, prop, jstype, ids, frames, values[:, columns])
+        if self._flags:
+            ids = np.concatenate([f[1] for f in self._flags])
+            frames = np.concatenate([np.full(len(f[1]), f[0], dtype=np.int64) for f in self._flags])
+            flags = np.concatenate([f[2] for f in self._flags])
+            order = np.argsort(ids, kind="stable")
+            ids, frames, flags = ids[order], frames[order], flags[order]
+            # a node that appears after frame 0 is hidden until then
+            first = np.ones(len(ids), dtype=bool)
+            first[1:] = ids[1:] != ids[:-1]
+            late = np.flatnonzero(first & (frames > 0))
+            ids = np.insert(ids, late, ids[late])
+            frames = np.insert(frames, late, 0)
+            flags = np.insert(flags, late, False)
+            _add_tracks(tracks, "visible", "boolean", ids, frames, flags)
+        names = {i: p for p, i in self._ids.items()}
+        animation = Animation(default_framerate=self.fps)
+        for node in sorted(tracks):
+            clip = AnimationClip(fps=self.fps)
+            clip.tracks = tracks[node]
+            animation.clips[self.root.append(names[node])] = clip
+        self._built = (self.frames, animation)
+        return animation
+
+
+def _add_tracks(tracks: dict, prop: str, jstype: str, ids, frames, values) -> None:
+    """Key one property of every node: rows sorted by node, then frame; values (r,) or (r, d).
+
+    A row is keyed where its value differs from the node's previous row (or is its first);
+    when the node's previous key is more than one frame earlier, a key one frame before the
+    change holds the previous value.
+    """
+    if not len(ids):
+        return
+    first = np.ones(len(ids), dtype=bool)
+    first[1:] = ids[1:] != ids[:-1]
+    differs = values[1:] != values[:-1]
+    if differs.ndim > 1:
+        differs = np.any(differs, axis=1)
+    change = first.copy()
+    change[1:] |= differs
+    rows = np.flatnonzero(change)
+    previous = np.empty_like(rows)
+    previous[1:] = rows[:-1]
+    previous[:1] = rows[:1]
+    hold = ~first[rows] & (frames[previous] < frames[rows] - 1)
+    held = rows[hold]
+    # keys: a hold key (frame - 1, the previous row's value) before each change that needs one
+    key_rows = np.concatenate([rows, held - 1])
+    key_frames = np.concatenate([frames[rows], frames[held] - 1])
+    key_order = np.concatenate([2 * np.arange(len(rows)) + 1, 2 * np.flatnonzero(hold)])
+    order = np.argsort(key_order, kind="stable")
+    key_rows, key_frames = key_rows[order], key_frames[order]
+    key_ids = ids[key_rows]
+    key_values = values[key_rows].tolist()
+    key_frames = key_frames.tolist()
+    starts = np.flatnonzero(np.r_[True, key_ids[1:] != key_ids[:-1]]).tolist()
+    ends = [*starts[1:], len(key_rows)]
+    for node, start, end in zip(key_ids[starts].tolist(), starts, ends, strict=True):
+        tracks.setdefault(node, {})[prop] = AnimationTrack(
+            prop, jstype, key_frames[start:end], key_values[start:end]
+        )
 
 
 # ---------------------------------------------------------------------------- small helpers
@@ -1124,6 +1816,9 @@ def _positive(value, name: str) -> float:
         raise ValueError(f"{name} must be a finite positive number, got {value!r}")
     return number
 
+
+_UNSENT = np.full((4, 4), np.nan)
+"""Compares unequal to every matrix: a node whose transform was never sent."""
 
 _CUBE_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
 
@@ -1166,6 +1861,11 @@ def _bounds(obj, vertices) -> np.ndarray:
         return np.asarray(bounds, dtype=float)
     v = np.asarray(vertices, dtype=float)
     return np.stack([v.min(axis=0), v.max(axis=0)])
+
+
+@functools.lru_cache(maxsize=64)
+def _ghost_paths(count: int, n: int) -> tuple[str, ...]:
+    return tuple(f"ghosts/{k}/link_{i}" for k in range(count) for i in range(1, n + 1))
 
 
 def _node_name(name) -> str:
@@ -1257,7 +1957,7 @@ def snapshot(viewer: Viewer, path, *, html: bool = False, **kwargs) -> Path:
     :func:`screenshot`.
     """
     path = Path(path)
-    if html or not viewer.live:
+    if html or not viewer.flush():  # the live page must have everything drawn so far
         page = viewer.export_html(path.with_suffix(".html"))
         return screenshot(page.resolve().as_uri(), path, **kwargs)
     return screenshot(viewer.url, path, **kwargs)
