@@ -104,6 +104,16 @@ def target_reached(
     return np.linalg.norm(ee - target, axis=-1) <= tolerance
 
 
+def check_reached(reached, batch: tuple[int, ...]) -> np.ndarray | None:
+    """Validate an optional "EE reached its target" mask of the batch shape."""
+    if reached is None:
+        return None
+    reached = np.asarray(reached, dtype=bool)
+    if reached.shape != batch:
+        raise ValueError(f"reached must have shape {batch}, got shape {reached.shape}")
+    return reached
+
+
 def scalar_or_array(values: np.ndarray):
     """A 0-d result as a numpy scalar, anything else unchanged."""
     return values[()] if np.ndim(values) == 0 else values

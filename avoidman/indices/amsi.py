@@ -8,6 +8,7 @@ from .. import nullspace as ns
 from ._common import (
     DEFAULT_TARGET_TOLERANCE,
     check_jacobians,
+    check_reached,
     check_robot,
     check_weights,
     scalar_or_array,
@@ -56,12 +57,7 @@ def amsi_from_jacobians(
     jacobians = check_jacobians(jacobians)
     weights = check_weights(weights, jacobians.shape[-1])
     unit_factor(length_unit)
-    if reached is not None:
-        reached = np.asarray(reached, dtype=bool)
-        if reached.shape != jacobians.shape[:-3]:
-            raise ValueError(
-                f"reached must have shape {jacobians.shape[:-3]}, got shape {reached.shape}"
-            )
+    reached = check_reached(reached, jacobians.shape[:-3])
     return scalar_or_array(_amsi(jacobians, weights, length_unit, bool(strict), rtol, reached))
 
 

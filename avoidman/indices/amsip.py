@@ -9,6 +9,7 @@ from ._common import (
     DEFAULT_TARGET_TOLERANCE,
     check_gain,
     check_jacobians,
+    check_reached,
     check_robot,
     check_weights,
     scalar_or_array,
@@ -63,12 +64,7 @@ def amsip_from_kinematics(
             f"tips must have shape {(*jacobians.shape[:-3], jacobians.shape[-1] + 1, 3)} to match "
             f"jacobians {jacobians.shape}, got shape {tips.shape}"
         )
-    if reached is not None:
-        reached = np.asarray(reached, dtype=bool)
-        if reached.shape != jacobians.shape[:-3]:
-            raise ValueError(
-                f"reached must have shape {jacobians.shape[:-3]}, got shape {reached.shape}"
-            )
+    reached = check_reached(reached, jacobians.shape[:-3])
     values = _amsip(
         tips, jacobians, scene, ke, ku, weights, length_unit, bool(strict), rtol, reached
     )

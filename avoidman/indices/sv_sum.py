@@ -8,6 +8,7 @@ from .. import nullspace as ns
 from ._common import (
     DEFAULT_TARGET_TOLERANCE,
     check_jacobians,
+    check_reached,
     check_robot,
     check_weights,
     scalar_or_array,
@@ -48,12 +49,7 @@ def singular_value_sum_from_jacobians(
     jacobians = check_jacobians(jacobians)
     weights = check_weights(weights, jacobians.shape[-1])
     unit_factor(length_unit)
-    if reached is not None:
-        reached = np.asarray(reached, dtype=bool)
-        if reached.shape != jacobians.shape[:-3]:
-            raise ValueError(
-                f"reached must have shape {jacobians.shape[:-3]}, got shape {reached.shape}"
-            )
+    reached = check_reached(reached, jacobians.shape[:-3])
     return scalar_or_array(_singular_value_sum(jacobians, weights, length_unit, rtol, reached))
 
 
