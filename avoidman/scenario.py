@@ -21,6 +21,8 @@ seconds, radians). Schema (``*`` = required; every table rejects keys it does no
     task = "xy"                        a position task: "xy" or "xyz" (default: the robot's)
     ee_frame = "tool0"                 end-effector frame (URDF robots)
     tip_frames = ["...", ...]          frames of the link tips (see load_robot)
+    base_yaw_deg = 180                 the base turned about the world z axis (degrees)
+    base_position = [0, 0, 0]          the base's position in the world, in length_unit
 
     [[objects]]                     *  one table per working object, at least one
     type = "polygon"                *  "polygon" | "box" | "sphere" | "mesh"
@@ -100,7 +102,7 @@ UNITS = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 
 _TOP = ("scenario", "robot", "objects", "shells", "path", "controller")
 _SCENARIO = ("name", "description", "duration", "length_unit", "index_unit")
-_ROBOT = ("name", "lengths", "task", "ee_frame", "tip_frames")
+_ROBOT = ("name", "lengths", "task", "ee_frame", "tip_frames", "base_yaw_deg", "base_position")
 _OBJECT_KEYS = {
     "polygon": ("type", "name", "vertices"),
     "box": ("type", "name", "center", "size", "rotation"),
@@ -490,6 +492,15 @@ class _Reader:
             kwargs["tip_frames"] = [
                 self.string(f, f"robot.tip_frames[{i}]") for i, f in enumerate(frames)
             ]
+        if "base_yaw_deg" in section:
+            kwargs["base_yaw_deg"] = self.number(section["base_yaw_deg"], "robot.base_yaw_deg")
+        if "base_position" in section:
+            point = self.numbers(section["base_position"], "robot.base_position", min_size=3)
+            if point.size != 3:
+                raise self.error(
+                    "robot.base_position", f"must be 3 numbers (x, y, z), got {point.tolist()}"
+                )
+            kwargs["base_position"] = [float(x) for x in self.length(point)]
         target: str = name
         if name.lower().endswith(".urdf"):
             target = os.fspath((Path(self.file).parent / Path(name).expanduser()).resolve())

@@ -502,3 +502,34 @@ def test_a_polyline_may_give_its_duration_instead_of_its_speed(tmp_path):
     scenario = load_scenario(file)
     assert scenario.path.speed == pytest.approx(0.25)  # 100 cm in 4 s
     assert scenario.duration == 10.0  # [scenario].duration: the EE rests at the end after 4 s
+
+
+def test_robot_base_pose_keys_move_the_robot(tmp_path):
+    import avoidman as am
+
+    text = open(am.load_scenario("planar_steps").source).read()
+    text = text.replace(
+        "lengths = [100, 100, 100, 100]",
+        "lengths = [100, 100, 100, 100]\nbase_position = [1, 2, 0]",
+    )
+    path = tmp_path / "moved.toml"
+    path.write_text(text)
+    scenario = am.load_scenario(path)
+    np.testing.assert_allclose(scenario.robot.tip_positions(np.zeros(4))[0], [0.01, 0.02, 0.0])
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("base_position = [1, 2, 0]", "base_position = [1, 2]"))
+    with pytest.raises(ValueError, match="base_position"):
+        am.load_scenario(bad)
+
+
+def test_base_yaw_turns_tips_and_jacobians():
+    import avoidman as am
+
+    robot = am.load_robot("pa10", load_geometry=False)
+    turned = am.load_robot("pa10", base_yaw_deg=180, load_geometry=False)
+    flip = np.diag([-1.0, -1.0, 1.0])
+    q = robot.random_configurations(4, seed=3)
+    np.testing.assert_allclose(turned.tip_positions(q), robot.tip_positions(q) @ flip, atol=1e-12)
+    np.testing.assert_allclose(turned.jacobians(q[0]), flip @ robot.jacobians(q[0]), atol=1e-12)
+    with pytest.raises(ValueError, match="base pose"):
+        am.load_robot("pa10", base_yaw_deg=float("nan"))

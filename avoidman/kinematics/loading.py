@@ -68,6 +68,8 @@ def load_robot(
     tip_frames: Sequence[str] | None = None,
     package_dirs: Sequence[str | os.PathLike] | None = None,
     load_geometry: bool = True,
+    base_yaw_deg: float = 0.0,
+    base_position: Sequence[float] = (0.0, 0.0, 0.0),
 ) -> Robot:
     """Load a robot into Pinocchio as an avoidman :class:`Robot` (DESIGN §9).
 
@@ -84,6 +86,9 @@ def load_robot(
             being the EE); default: the origins of joints 2..n, then the EE frame.
         package_dirs: where URDF ``package://`` meshes are looked up.
         load_geometry: also load visual and collision geometry (needed by the viewer).
+        base_yaw_deg, base_position: where the robot's base stands in the world: turned by this
+            many degrees about the world z axis, then moved to this point (metres). The default
+            is the URDF's own base frame.
 
     Raises:
         ValueError: unknown name (the message lists the choices), unknown frame or task,
@@ -92,36 +97,63 @@ def load_robot(
     """
     if task is not None and task not in TASK_ROWS:
         raise ValueError(f"unknown task {task!r}; choose one of {', '.join(TASK_ROWS)}")
+    base = base_pose(base_yaw_deg, base_position)
+    return _load(name, lengths, task, ee_frame, tip_frames, package_dirs, load_geometry, base)
+
+
+def base_pose(yaw_deg: float, position: Sequence[float]) -> pin.SE3:
+    """The base placement: a turn of ``yaw_deg`` about the world z axis, then ``position``.
+
+    Raises:
+        ValueError: a non-finite angle or a position that is not three finite numbers.
+    """
+    yaw = float(yaw_deg)
+    point = np.asarray(position, dtype=float)
+    if not np.isfinite(yaw) or point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise ValueError(
+            f"the base pose needs a finite yaw (degrees) and three finite coordinates (metres), "
+            f"got yaw {yaw_deg!r} and position {position!r}"
+        )
+    c, s = np.cos(np.deg2rad(yaw)), np.sin(np.deg2rad(yaw))
+    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return pin.SE3(rotation, point)
+
+
+def _load(name, lengths, task, ee_frame, tip_frames, package_dirs, load_geometry, base) -> Robot:
     key = os.fspath(name)
     if key == "planar":
         if lengths is None:
             raise ValueError("load_robot('planar') needs lengths=[l1, l2, ...] in metres")
         xml = planar_urdf(lengths, name="planar")
         label = f"planar{len(lengths)}"
-        return _from_urdf(xml, label, "ee", task, tip_frames, None, load_geometry, is_xml=True)
+        return _from_urdf(xml, label, "ee", task, tip_frames, None, load_geometry, True, base)
     if lengths is not None:
         raise ValueError(f"lengths= is only for load_robot('planar'), not for {key!r}")
     if key in BUNDLED:
         filename, default_ee = BUNDLED[key]
         path = robots_directory() / filename
         return _from_urdf(
-            path, key, ee_frame or default_ee, task, tip_frames, None, load_geometry, is_xml=False
+            path, key, ee_frame or default_ee, task, tip_frames, None, load_geometry, False, base
         )
     path = Path(key).expanduser()
     if key.lower().endswith(".urdf") or path.suffix.lower() == ".urdf" or os.sep in key:
         if not path.is_file():
             raise FileNotFoundError(f"URDF file not found: {path}")
         dirs = [os.fspath(d) for d in (package_dirs or [])] or [os.fspath(path.parent)]
-        return _from_urdf(path, path.stem, ee_frame, task, tip_frames, dirs, load_geometry, False)
+        return _from_urdf(
+            path, path.stem, ee_frame, task, tip_frames, dirs, load_geometry, False, base
+        )
     if key in example_robot_names():
-        return _from_example_robot_data(key, ee_frame, task, tip_frames, load_geometry)
+        return _from_example_robot_data(key, ee_frame, task, tip_frames, load_geometry, base)
     raise ValueError(
         f"unknown robot {key!r}; choose one of {', '.join(k for k in available_robots() if '<' not in k)}, "
         "another example-robot-data name, or a path to a .urdf file"
     )
 
 
-def _from_urdf(source, label, ee_frame, task, tip_frames, package_dirs, load_geometry, is_xml):
+def _from_urdf(
+    source, label, ee_frame, task, tip_frames, package_dirs, load_geometry, is_xml, base
+):
     try:
         if is_xml:
             model = pin.buildModelFromXML(source)
@@ -134,7 +166,7 @@ def _from_urdf(source, label, ee_frame, task, tip_frames, package_dirs, load_geo
     if load_geometry:
         geometry = _load_geometry(model, source, package_dirs, is_xml)
     origin = "planar generator" if is_xml else os.fspath(source)
-    return _build(model, geometry, label, origin, ee_frame, task, tip_frames)
+    return _build(model, geometry, label, origin, ee_frame, task, tip_frames, base)
 
 
 def _load_geometry(model, source, package_dirs, is_xml):
@@ -152,7 +184,7 @@ def _load_geometry(model, source, package_dirs, is_xml):
         return None
 
 
-def _from_example_robot_data(key, ee_frame, task, tip_frames, load_geometry):
+def _from_example_robot_data(key, ee_frame, task, tip_frames, load_geometry, base):
     import example_robot_data
 
     try:
@@ -161,7 +193,7 @@ def _from_example_robot_data(key, ee_frame, task, tip_frames, load_geometry):
         raise ValueError(f"example-robot-data could not load {key!r}: {error}") from error
     geometry = (wrapper.visual_model, wrapper.collision_model) if load_geometry else None
     return _build(
-        wrapper.model, geometry, key, f"example-robot-data:{key}", ee_frame, task, tip_frames
+        wrapper.model, geometry, key, f"example-robot-data:{key}", ee_frame, task, tip_frames, base
     )
 
 
@@ -191,7 +223,7 @@ def _frame_id(model: pin.Model, frame: str, role: str) -> int:
     return model.getFrameId(frame)
 
 
-def _build(full_model, geometry, label, origin, ee_frame, task, tip_frames) -> Robot:
+def _build(full_model, geometry, label, origin, ee_frame, task, tip_frames, base) -> Robot:
     if full_model.njoints > 1 and full_model.joints[1].shortname() in (
         "JointModelFreeFlyer",
         "JointModelPlanar",
@@ -229,6 +261,8 @@ def _build(full_model, geometry, label, origin, ee_frame, task, tip_frames) -> R
             model = pin.buildReducedModel(full_model, locked, neutral)
     else:
         model = full_model.copy()
+    if not base.isIdentity():
+        _place_base(model, (visual, collision), base)
     n = model.njoints - 1
     tips = _tips(model, ee, tip_frames, n, label)
     names = [f"origin of {model.names[k + 1]}" for k in range(1, n)] + [ee]
@@ -247,6 +281,21 @@ def _build(full_model, geometry, label, origin, ee_frame, task, tip_frames) -> R
         visual_model=visual,
         collision_model=collision,
     )
+
+
+def _place_base(model: pin.Model, geometry, base: pin.SE3) -> None:
+    """Move everything fixed to the world by ``base``: the first joint, world frames, geometry."""
+    model.jointPlacements[1] = base * model.jointPlacements[1]
+    for k, frame in enumerate(model.frames):
+        if frame.parentJoint == 0:
+            frame.placement = base * frame.placement
+            model.frames[k] = frame
+    for geometry_model in geometry:
+        if geometry_model is None:
+            continue
+        for item in geometry_model.geometryObjects:
+            if item.parentJoint == 0:
+                item.placement = base * item.placement
 
 
 def _tips(model, ee, tip_frames, n, label):
