@@ -45,7 +45,12 @@ class PathPlanning(Controller):
     Args:
         sample_period: Δt between planned shapes (s).
         candidates: shapes kept per sample.
-        max_joint_speed: ω_max (rad/s) of the continuity limit.
+        max_joint_speed: ω_max (rad/s) of the continuity limit. Default 0.9 rad/s: just under
+            the slowest joint of the bundled robots (the PA10's S1 and S2, 0.995 rad/s; the
+            planar arms allow 1.57 rad/s). Measured in ``scripts/preview_study.py`` (100 random
+            recess objects): with 0.5 rad/s the plan had to take penalised jumps between
+            distant peaks, which the on-line servo then crossed straight through the object, in
+            28 of 100 instances; with 0.9 rad/s 5 of 100 still collide.
         kv: K_v (1/s).
         lead: how far ahead of t the plan is read (s).
         map_step_deg: grid step of the planar maps.
@@ -58,7 +63,7 @@ class PathPlanning(Controller):
         self,
         sample_period: float = 0.5,
         candidates: int = 6,
-        max_joint_speed: float = 0.5,
+        max_joint_speed: float = 0.9,
         kv: float = 1.0,
         lead: float = 1.0,
         map_step_deg: float = 3.0,

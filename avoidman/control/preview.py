@@ -113,11 +113,28 @@ class MultiplePreview(Controller):
     r_d(t_k^*) (read through the camera window) and offers its best shape q̃_d(t_k^*). The
     difference is taken the short way round for unlimited joints.
 
+    **GA settings of the controller.** The populations must *track* their optimum from period
+    to period (DESIGN §5): the law above is a local servo on q̃ − q, with no collision check
+    between q and q̃, and the weighted sum is a meaningful shape only when the p shapes lie on
+    the same peak of the S map. So the controller runs the GA as a local tracker, whatever the
+    GA's own (global-search) defaults: mutation steps of at most ``mutation_scale`` = 0.2 rad
+    (σ drawn log-uniformly in [0.002, 0.2] rad) and no random immigrants. Measured on
+    ``planar_steps`` (``scripts/planar_tracking.py``): with immigrants or mutation steps of
+    2 rad, an individual on another, momentarily fitter peak becomes the offered shape at once
+    (elitism), the arm is servoed straight across the configuration space towards it, and both
+    preview controllers hit the recess lip B' at 13-17 s; the three future shapes then also
+    come from different peaks (q2 = +104° and −102° blended at t = 4 s). Every setting can be
+    overridden by keyword.
+
     Args:
         horizon: t̃, the spacing of the future times (s); the controller reads p·t̃ ahead.
         weights: k_1 .. k_p (positive; normalised to sum 1). Published: (0.3, 0.65, 0.05).
-        kv: K_v (1/s), a scalar or one gain per joint.
-        population, elite: GA settings; further keyword arguments go to :class:`OneStepGA`.
+        kv: K_v (1/s), a scalar or one gain per joint. Default 0.5 (a 2 s time constant
+            towards the weighted future shape).
+        population, elite: GA settings (32 individuals per future time, 2 elite).
+        mutation_scale: the GA's largest mutation standard deviation (rad), default 0.2.
+        immigrants: random individuals per generation, default 0.
+        **ga_options: further keyword arguments of :class:`OneStepGA`.
     """
 
     name = "multiple"
@@ -129,6 +146,8 @@ class MultiplePreview(Controller):
         kv: float | Sequence[float] = 0.5,
         population: int = 32,
         elite: int = 2,
+        mutation_scale: float = 0.2,
+        immigrants: int = 0,
         **ga_options,
     ) -> None:
         weights = np.asarray(weights, dtype=float)
@@ -147,7 +166,7 @@ class MultiplePreview(Controller):
         self.kv = kv
         self.population = population
         self.elite = elite
-        self.ga_options = ga_options
+        self.ga_options = {"mutation_scale": mutation_scale, "immigrants": immigrants, **ga_options}
 
     def __repr__(self) -> str:
         return (
@@ -200,7 +219,8 @@ class SinglePreview(MultiplePreview):
 
         v = K_v (\\tilde q_d(t + \\tilde t) - q)
 
-    Published: t̃ = 10 s.
+    Published: t̃ = 10 s. The GA settings and their defaults are those of
+    :class:`MultiplePreview` (a local tracker: ``mutation_scale`` 0.2 rad, no immigrants).
     """
 
     name = "single"

@@ -1,0 +1,125 @@
+"""Quick checks of the experiment scripts (planar tracking, randomized study, PA10 tracking)."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from avoidman.cli.simulate import controller_hints, make_controller
+from avoidman.scenario import load_scenario
+from avoidman.scene import Polygon
+from avoidman.sim.loop import simulate
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+sys.path.insert(0, str(SCRIPTS))
+
+import pa10_tracking  # noqa: E402
+import planar_tracking  # noqa: E402
+import preview_study  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def pa10_log():
+    scenario = load_scenario("pa10_corner")
+    return simulate(
+        scenario.robot,
+        scenario.path,
+        make_controller("multiple", controller_hints(scenario)),
+        scene=scenario.scene,
+        duration=4.0,
+        index_kwargs=scenario.index_kwargs,
+        progress=False,
+    )
+
+
+def test_pa10_multiple_preview_tracks_the_first_seconds_within_a_millimetre(pa10_log):
+    assert pa10_log.steps == 121
+    assert np.max(pa10_log.tracking_error) < 1e-3
+    assert not pa10_log.collided.any()
+
+
+def test_pa10_links_1_2_6_7_have_no_avoidance_ability_throughout(pa10_log):
+    sv = pa10_log.sv
+    for link in (1, 2, 6, 7):
+        assert np.all(sv[:, link - 1, :] <= 1e-9), link
+    for link in (3, 4, 5):
+        assert np.all(sv[:, link - 1, 0] > 1e-3), link
+
+
+def test_pa10_turned_variant_is_the_bundled_one_turned_by_half_a_turn():
+    bundled, turned = pa10_tracking.make_variant("bundled"), pa10_tracking.make_variant("turned")
+    t = np.linspace(0.0, 36.0, 37)
+    np.testing.assert_allclose(
+        turned.path.position(t) @ turned.to_world.T, bundled.path.position(t), atol=1e-12
+    )
+    points = np.random.default_rng(0).uniform(-1.2, 1.2, size=(200, 3))
+    np.testing.assert_allclose(
+        turned.scene.signed_distance(points @ pa10_tracking.HALF_TURN.T),
+        bundled.scene.signed_distance(points),
+        atol=1e-12,
+    )
+
+
+def test_planar_experiment_runs_its_first_seconds(tmp_path):
+    code = planar_tracking.main(
+        [
+            "--out",
+            str(tmp_path),
+            "--duration",
+            "1",
+            "--map-step",
+            "12",
+            "--no-peaks",
+            "--controllers",
+            "none",
+            "multiple",
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    report = json.loads((tmp_path / "outcomes.json").read_text())
+    assert [r["controller"] for r in report["outcomes"]] == ["none", "multiple"]
+    for row in report["outcomes"]:
+        assert not row["collided"]
+        assert row["max_tracking_error_m"] < 1e-3
+    for name in ("S_over_time.png", "S_maps.png", "snapshots_multiple.png", "none/log.npz"):
+        assert (tmp_path / name).is_file(), name
+
+
+def test_study_instances_are_reproducible_for_a_seed():
+    for index in range(5):
+        a, b = preview_study.make_instance(3, index), preview_study.make_instance(3, index)
+        assert a.params == b.params
+        np.testing.assert_array_equal(a.vertices_cm, b.vertices_cm)
+        np.testing.assert_array_equal(
+            a.path.position(np.linspace(0, a.duration, 50)),
+            b.path.position(np.linspace(0, b.duration, 50)),
+        )
+    assert preview_study.make_instance(3, 0).params != preview_study.make_instance(4, 0).params
+    assert preview_study.make_instance(3, 0).params != preview_study.make_instance(3, 1).params
+
+
+def test_study_instances_are_simple_polygons_with_the_path_at_the_clearance():
+    for index in range(30):
+        instance = preview_study.make_instance(0, index)
+        Polygon(instance.vertices_cm)  # raises on a self-intersecting polygon
+        for key, (low, high) in preview_study.RANGES_CM.items():
+            assert low <= instance.params[key] <= high
+        t = np.linspace(0.0, instance.duration, 400)
+        distance = instance.scene.signed_distance(instance.path.position(t)) / preview_study.UNIT
+        assert np.all(distance >= preview_study.CLEARANCE_CM - 1e-9)
+        assert np.min(distance) == pytest.approx(preview_study.CLEARANCE_CM, abs=1e-6)
+        assert instance.duration * preview_study.SPEED_CM_S == pytest.approx(
+            sum(instance.params[k] for k in ("ab", "depth", "width", "ef"))
+            + instance.params["depth"]
+        )
+
+
+def test_wilson_interval_matches_known_values():
+    low, high = preview_study.wilson(8, 10)
+    assert low == pytest.approx(0.4902, abs=1e-3)
+    assert high == pytest.approx(0.9433, abs=1e-3)
+    assert preview_study.wilson(0, 20)[0] == 0.0
+    assert preview_study.wilson(20, 20)[1] == 1.0
