@@ -1,26 +1,19 @@
 """The PA10 experiment (DESIGN §7, issue 5 item 6) on the ``pa10_corner`` scenario.
 
-    python scripts/pa10_tracking.py [--out DIR] [--controllers multiple ...] [--variant both]
+    python scripts/pa10_tracking.py [--out DIR] [--controllers multiple ...] [--variant bundled]
 
 The PA10 (7 joints, xyz position task) follows the published path, (−0.8, −0.5 + 0.05 t, 0.6) m
 up to the corner at t = 20 s, then (−0.8 + 0.05 (t − 20), 0.5, 0.6) m to t = 36 s, beside the
 wall of ``avoidman/scenarios/pa10_corner.toml``, with the multiple-preview controller (and any
 others asked for), from the start shape ``simulate`` chooses (the 1-step GA, 300 generations).
 
-Two variants (``--variant bundled|turned|both``, default both):
-
-- ``bundled``: the scenario as it is bundled. In the bundled URDF joint S1's zero points along
-  +x, so the whole path lies *behind* the arm: its azimuth runs from −148° through ±180° (at
-  t = 10 s) to +148° (the corner), and S1 is limited to ±177°. A shape facing the path (the one
-  the GA finds) cannot follow it past ±177°; near the corner the arm is nearly stretched (0.985
-  of its 1.0 m reach from the shoulder), so S3 and E1 cannot make up the missing azimuth either.
-  S1 sits on its −177° limit from about 17 s and the EE falls behind the path (see the printed
-  tracking error).
-- ``turned``: the same experiment with the arm's base turned by 180° about the vertical axis, so
-  that the path lies in front of it (S1 from +32° through 0° to −32° at the corner) — what the
-  published frame must have been for the published run to exist. Implemented by expressing the
-  path and the wall in the turned base's frame (x, y → −x, −y; the box is symmetric under that
-  half turn); every figure is drawn back in the published world frame.
+Variants (``--variant``): ``bundled`` (default), the scenario as bundled: its robot stands
+with the base turned by 180° about the vertical axis (``base_yaw_deg = 180`` in the TOML), so the
+path lies in front of the arm (S1 from +32° through 0° to −32° at the corner) — what the published
+frame must have been. Without the turn (joint S1's zero along +x in the bundled URDF) the path lies
+*behind* the arm, S1 reaches its ±177° limit at about 17 s and the EE falls up to 0.25 m behind
+the path with every controller; ``unturned`` reproduces that for comparison (the path and the
+wall expressed in the unturned base's frame, x, y → −x, −y; figures drawn in the world frame).
 
 Writes to DIR (default ``out/pa10_tracking/``), per variant and controller
 (``<variant>/<controller>/``): ``log.npz``, ``summary.json``, ``singular_values.png`` (σ of
@@ -54,7 +47,7 @@ from avoidman.viz import sim_figures
 from avoidman.viz.plots import link_color, new_figure, save_figure
 
 CONTROLLERS = ("none", "single", "multiple", "planning")
-VARIANTS = ("bundled", "turned")
+VARIANTS = ("bundled", "unturned")
 HALF_TURN = np.diag([-1.0, -1.0, 1.0])  # rotation by 180° about z (its own inverse)
 CM = 0.01
 
@@ -267,7 +260,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out/pa10_tracking", help="output directory")
     parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=["multiple"])
-    parser.add_argument("--variant", choices=(*VARIANTS, "both"), default="both")
+    parser.add_argument("--variant", choices=(*VARIANTS, "both"), default="bundled")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="seconds (default: 36)")
     parser.add_argument("--no-figures", action="store_true")
