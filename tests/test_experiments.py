@@ -48,8 +48,8 @@ def test_pa10_links_1_2_6_7_have_no_avoidance_ability_throughout(pa10_log):
         assert np.all(sv[:, link - 1, 0] > 1e-3), link
 
 
-def test_pa10_turned_variant_is_the_bundled_one_turned_by_half_a_turn():
-    bundled, turned = pa10_tracking.make_variant("bundled"), pa10_tracking.make_variant("turned")
+def test_pa10_unturned_variant_is_the_bundled_one_turned_back_by_half_a_turn():
+    bundled, turned = pa10_tracking.make_variant("bundled"), pa10_tracking.make_variant("unturned")
     t = np.linspace(0.0, 36.0, 37)
     np.testing.assert_allclose(
         turned.path.position(t) @ turned.to_world.T, bundled.path.position(t), atol=1e-12
