@@ -13,7 +13,9 @@ from avoidman import nullspace as ns
 def test_compact_svd_reconstructs_with_orthonormal_factors(rows, cols):
     rng = np.random.default_rng(rows * cols)
     matrices = rng.normal(size=(300, rows, cols))
-    matrices[:30, -1] = matrices[:30, 0] + 1e-7 * rng.normal(size=(30, cols))  # nearly rank-deficient
+    matrices[:30, -1] = matrices[:30, 0] + 1e-7 * rng.normal(
+        size=(30, cols)
+    )  # nearly rank-deficient
     u, sigma, v = ns.compact_svd(matrices)
     np.testing.assert_allclose(
         (u * sigma[:, None, :]) @ np.swapaxes(v, -1, -2), matrices, atol=1e-10
