@@ -294,6 +294,7 @@ def table(results: dict, controllers) -> list[dict]:
         low, high = wilson(wins, n)
         mean, m_low, m_high = mean_interval([r["mean_S"] for r in runs]) if n else (0, 0, 0)
         collided = sum(r["collided"] for r in runs)
+        free_low, free_high = wilson(n - collided, n)
         rows.append(
             {
                 "controller": name,
@@ -302,6 +303,13 @@ def table(results: dict, controllers) -> list[dict]:
                 "success_rate": wins / n if n else 0.0,
                 "success_ci95": [low, high],
                 "collided": collided,
+                "collision_free_rate": (n - collided) / n if n else 0.0,
+                "collision_free_ci95": [free_low, free_high],
+                "max_tracking_error_m_collision_free_runs": float(
+                    max(r["max_tracking_error_m"] for r in runs if not r["collided"])
+                )
+                if n > collided
+                else None,
                 "off_path": sum((not r["collided"]) and not r["success"] for r in runs),
                 "mean_S": mean,
                 "mean_S_ci95": [m_low, m_high],
@@ -322,15 +330,19 @@ def table(results: dict, controllers) -> list[dict]:
 
 def format_rows(rows: list[dict]) -> str:
     lines = [
-        f"{'controller':<10} {'n':>4} {'success':>8} {'95% CI (Wilson)':>17} {'collided':>9} "
-        f"{'off path':>9} {'mean S':>9} {'95% CI (t)':>19} {'mean S, successes':>18}"
+        f"{'controller':<10} {'n':>4} {'success':>8} {'95% CI (Wilson)':>17} {'no collision':>13} "
+        f"{'95% CI (Wilson)':>17} {'off path':>9} {'mean S':>9} {'95% CI (t)':>19} "
+        f"{'mean S, successes':>18}"
     ]
     for r in rows:
         lo, hi = r["success_ci95"]
+        f_lo, f_hi = r["collision_free_ci95"]
         m_lo, m_hi = r["mean_S_ci95"]
         lines.append(
             f"{r['controller']:<10} {r['instances']:>4} {100 * r['success_rate']:>7.1f}% "
-            f"{f'[{100 * lo:.1f}, {100 * hi:.1f}] %':>17} {r['collided']:>9} {r['off_path']:>9} "
+            f"{f'[{100 * lo:.1f}, {100 * hi:.1f}] %':>17} "
+            f"{100 * r['collision_free_rate']:>12.1f}% "
+            f"{f'[{100 * f_lo:.1f}, {100 * f_hi:.1f}] %':>17} {r['off_path']:>9} "
             f"{r['mean_S']:>9.0f} {f'[{m_lo:.0f}, {m_hi:.0f}]':>19} "
             + (
                 f"{r['mean_S_successful_runs']:>18.0f}"
@@ -341,6 +353,45 @@ def format_rows(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def paired_counts(results: dict, kept) -> dict:
+    """Multiple against single preview, instance by instance (successes)."""
+    ok = {name: {i: results[i][name]["success"] for i in kept} for name in ("single", "multiple")}
+    only_multiple = sum(ok["multiple"][i] and not ok["single"][i] for i in kept)
+    only_single = sum(ok["single"][i] and not ok["multiple"][i] for i in kept)
+    return {
+        "multiple_only": only_multiple,
+        "single_only": only_single,
+        "both": sum(ok["single"][i] and ok["multiple"][i] for i in kept),
+        "neither": sum(not ok["single"][i] and not ok["multiple"][i] for i in kept),
+        "mcnemar_p": mcnemar(only_multiple, only_single),
+    }
+
+
+def print_paired(paired: dict) -> None:
+    print(
+        f"paired, multiple vs single: multiple only {paired['multiple_only']}, single only "
+        f"{paired['single_only']}, both {paired['both']}, neither {paired['neither']}; exact "
+        f"McNemar p = {paired['mcnemar_p']:.3g}"
+    )
+
+
+def print_table(path: Path) -> int:
+    """Re-print the table (and the paired comparisons) of a written ``study.json``."""
+    data = json.loads(path.read_text())
+    kept = data["kept"]
+    results = {i: data["instances"][str(i)]["runs"] for i in kept}
+    print(f"{len(kept)} of {data['n']} instances kept (seed {data['seed']})")
+    print(format_rows(table(results, data["controllers"])))
+    if {"single", "multiple"} <= set(data["controllers"]):
+        print_paired(paired_counts(results, kept))
+        free = {
+            i: {n: {**r, "success": not r["collided"]} for n, r in results[i].items()} for i in kept
+        }
+        print("collisions only:", end=" ")
+        print_paired(paired_counts(free, kept))
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100, help="instances drawn (default 100)")
@@ -349,7 +400,10 @@ def main(argv=None) -> int:
     parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=CONTROLLERS)
     parser.add_argument("--out", default="out/preview_study", help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--table", metavar="JSON", help="only re-print the table of a study.json")
     args = parser.parse_args(argv)
+    if args.table:
+        return print_table(Path(args.table))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
@@ -385,29 +439,8 @@ def main(argv=None) -> int:
     print(format_rows(rows))
     paired = None
     if "single" in args.controllers and "multiple" in args.controllers and kept:
-        only_multiple = sum(
-            results[i]["multiple"]["success"] and not results[i]["single"]["success"] for i in kept
-        )
-        only_single = sum(
-            results[i]["single"]["success"] and not results[i]["multiple"]["success"] for i in kept
-        )
-        paired = {
-            "multiple_only": only_multiple,
-            "single_only": only_single,
-            "both": sum(
-                results[i]["single"]["success"] and results[i]["multiple"]["success"] for i in kept
-            ),
-            "neither": sum(
-                not results[i]["single"]["success"] and not results[i]["multiple"]["success"]
-                for i in kept
-            ),
-            "mcnemar_p": mcnemar(only_multiple, only_single),
-        }
-        print(
-            f"paired, multiple vs single: multiple only {only_multiple}, single only "
-            f"{only_single}, both {paired['both']}, neither {paired['neither']}; exact McNemar "
-            f"p = {paired['mcnemar_p']:.3g}"
-        )
+        paired = paired_counts(results, kept)
+        print_paired(paired)
     cpu = sum(r["run_wall_s"] for i in kept for r in results[i].values())
     print(f"wall time {wall:.0f} s on {jobs} process(es) ({cpu:.0f} s of runs)")
 

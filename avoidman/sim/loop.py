@@ -63,7 +63,7 @@ def simulate(
     index_kwargs: dict | None = None,
     seed: int = 0,
     stop_on_collision: bool = False,
-    substeps: int = 1,
+    substeps: int = 2,
     viewer=None,
     progress: bool = True,
     scenario_name: str = "custom",
