@@ -10,7 +10,7 @@ from tqdm.auto import tqdm
 
 from ..control.law import tracking_law
 from ..control.preview import ControlContext, Controller
-from ..indices import amsi_from_jacobians, avoidance_singular_values
+from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
 from .log import ARRAYS, CollisionEvent, SimulationLog
 from .window import PreviewWindow
@@ -136,8 +136,9 @@ def simulate(
         tips, jacobians = robot.kinematics(q)
         window = window_factory(path, t, controller.horizon, scene)
         target = path.position(t)
-        sigma, _rank = avoidance_singular_values(jacobians)
-        energy = float(amsi_from_jacobians(jacobians, length_unit=length_unit))
+        # one decomposition serves the log's σ and ¹E = Σ_{i<n} V_i (unit weights)
+        sigma, rank = avoidance_singular_values(jacobians)
+        energy = float(measures_from_singular_values(sigma[:-1], rank[:-1], length_unit).sum())
         potential = float(scene.potential(tips)) if scene is not None else 0.0
         hits = scene.collisions(tips) if scene is not None else []
         for hit in hits:
