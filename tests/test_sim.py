@@ -6,7 +6,7 @@ import pytest
 import avoidman as am
 from avoidman.control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
 from avoidman.scene import Polygon, PotentialShells, Scene
-from avoidman.sim.loop import saturate, simulate
+from avoidman.sim.loop import simulate
 from avoidman.sim.paths import Polyline
 from avoidman.sim.window import OutsideWindowError, PreviewWindow
 
@@ -105,16 +105,6 @@ def test_joint_limits_hold_and_saturation_is_logged():
     assert log.summary()["saturated_steps"] > 0
     assert np.all(log.q <= robot.upper + 1e-12) and np.all(log.q >= robot.lower - 1e-12)
     assert np.all(np.abs(log.qdot) <= robot.velocity_limit * (1 + 1e-9))
-
-
-def test_saturation_shrinks_the_shape_motion_before_the_task():
-    limit = np.array([1.0, 1.0])
-    qdot, limited = saturate(np.array([0.5, 0.2]), np.array([1.0, 0.0]), limit)
-    assert limited and np.allclose(qdot, [1.0, 0.2])
-    qdot, limited = saturate(np.array([2.0, 0.5]), np.array([1.0, 1.0]), limit)
-    assert limited and np.allclose(qdot, [1.0, 0.25])
-    qdot, limited = saturate(np.array([0.1, 0.1]), np.array([0.1, 0.1]), limit)
-    assert not limited and np.allclose(qdot, [0.2, 0.2])
 
 
 def test_collisions_are_logged_with_time_link_and_point(planar_case):

@@ -39,19 +39,15 @@ def test_planar_steps_whole_run_tracks_within_a_millimetre(planar_steps, make):
     assert np.max(log.null_leak) < 1e-9
 
 
-@pytest.mark.parametrize("make", [SinglePreview, MultiplePreview], ids=lambda c: c.__name__)
+@pytest.mark.parametrize(
+    "make", [NoPreview, SinglePreview, MultiplePreview], ids=lambda c: c.__name__
+)
 def test_pa10_corner_whole_run_tracks_within_a_millimetre(pa10_corner, make):
     log = run(pa10_corner, make())
+    robot = pa10_corner.robot
     assert np.max(log.tracking_error) < 1e-3
-    assert not log.collided.any()
-    assert np.all(log.q <= pa10_corner.robot.upper) and np.all(log.q >= pa10_corner.robot.lower)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: the minimum-norm solution drifts towards the "
-    "stretched singularity at the corner, saturates S1/S2 and the EE lags by cm",
-)
-def test_pa10_corner_no_preview_tracks_within_a_millimetre(pa10_corner):
-    log = run(pa10_corner, NoPreview())
-    assert np.max(log.tracking_error) < 1e-3
+    assert np.max(log.null_leak) < 1e-9
+    assert np.all(log.q <= robot.upper) and np.all(log.q >= robot.lower)
+    assert np.all(np.abs(log.qdot) <= robot.velocity_limit * (1 + 1e-9))
+    if make is not NoPreview:  # the minimum-norm shape is not steered away from the wall
+        assert not log.collided.any()

@@ -34,17 +34,32 @@ def tracking_law(
     Returns:
         ``(qdot, null_part)``: the joint velocity and its null-space part L_n v.
     """
+    if null_velocity is None:
+        null_velocity = np.zeros(ee_jacobian.shape[1])
+    task, null_part, _ = resolve_task(ee_jacobian, ee_velocity + kp * ee_error, null_velocity, rtol)
+    return task + null_part, null_part
+
+
+def resolve_task(
+    ee_jacobian: np.ndarray,
+    task_velocity: np.ndarray,
+    null_velocity: np.ndarray,
+    rtol: float = DEFAULT_RTOL,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The two parts of q̇: ``J^+ ẋ`` and ``(I − J^+ J) v``, from one SVD of J, and rank J.
+
+    Both come from the factors (V of the SVD spans the row space), never from ``Jᵀ(JJᵀ)⁻¹``;
+    singular values up to the tolerance of :func:`~avoidman.nullspace.rank_tolerance` count as
+    zero, so near a singularity the pseudo-inverse does not divide by them.
+    """
     u, sigma, v = compact_svd(ee_jacobian)
     tolerance = rank_tolerance(sigma[0], ee_jacobian.shape, rtol)
     keep = sigma > tolerance
     inverse = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=keep)
-    task = ee_velocity + kp * ee_error
-    qdot = v @ (inverse * (u.T @ task))
-    null_part = np.zeros_like(qdot)
-    if null_velocity is not None:
-        kept = v[:, keep]
-        null_part = null_velocity - kept @ (kept.T @ null_velocity)
-    return qdot + null_part, null_part
+    task = v @ (inverse * (u.T @ task_velocity))
+    kept = v[:, keep]
+    null_part = null_velocity - kept @ (kept.T @ null_velocity)
+    return task, null_part, int(keep.sum())
 
 
 def shape_error(robot, target: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 from tqdm.auto import tqdm
 
-from ..control.law import tracking_law
+from ..control.limits import joint_rate_bounds, limited_tracking_law
 from ..control.preview import ControlContext, Controller
 from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
@@ -79,10 +79,12 @@ def simulate(
 
         \\dot q = J_n^+ (\\dot r_d + K_p (r_d - r)) + L_n v
 
-    over the period in ``substeps`` midpoint-rule steps, re-evaluating J_n at each (v is held). Joint
-    velocities above their URDF limits shrink the null-space part first and, only if the EE
-    task alone exceeds them, the whole q̇ (see :func:`saturate`); positions are clipped to their
-    limits. Both are logged as saturated steps. Collisions are checked every period and logged with time, link and point;
+    over the period in ``substeps`` midpoint-rule steps, re-evaluating J_n at each (v is held). The
+    URDF's joint position and velocity limits bound q̇ over each step; a joint that would cross
+    its bound is held there and the EE task is re-solved with the others (saturation in the
+    null space, :func:`~avoidman.control.limits.limited_tracking_law`); only when no joint can
+    be spared does the shape motion shrink, and then the EE task. Such steps are logged as
+    saturated. Collisions are checked every period and logged with time, link and point;
     the run goes on unless ``stop_on_collision``.
 
     Args:
@@ -190,56 +192,33 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
     The tracking part reads the desired path only inside the present period.
     """
     h = dt / substeps
-    limit = robot.velocity_limit
     saturated = False
     leak = 0.0
     mean_qdot = np.zeros_like(q)
     for j in range(substeps):
         now = t + j * h
+        # q̇ bounds of this step from its start: the whole step stays within the limits
+        bounds = joint_rate_bounds(q, robot.lower, robot.upper, robot.velocity_limit, h)
         # midpoint rule (second order): the law at q, then at q + h/2 q̇, the second one used
-        qdot, _, _ = _law(robot, q, path, now, command, kp, limit)
-        q_half = np.clip(q + 0.5 * h * qdot, robot.lower, robot.upper)
-        qdot, limited, step_leak = _law(robot, q_half, path, now + 0.5 * h, command, kp, limit)
+        rate, _ = _law(robot, q, path, now, command, kp, bounds)
+        q_half = np.clip(q + 0.5 * h * rate.qdot, robot.lower, robot.upper)
+        rate, step_leak = _law(robot, q_half, path, now + 0.5 * h, command, kp, bounds)
         leak = max(leak, step_leak)
-        saturated |= limited
-        q_next = q + qdot * h
-        clipped = np.clip(q_next, robot.lower, robot.upper)
-        if np.any(clipped != q_next):
-            saturated = True
-        q = clipped
-        mean_qdot += qdot / substeps
+        saturated |= rate.limited
+        q = np.clip(q + rate.qdot * h, robot.lower, robot.upper)  # rounding only
+        mean_qdot += rate.qdot / substeps
     return q, mean_qdot, leak, saturated
 
 
-def _law(robot, q, path, now, command, kp, limit):
-    """Saturated joint velocity of the tracking law at (q, now), whether it was limited, and
-    the EE velocity ‖J_n L_n v‖ its null-space part adds (zero up to rounding)."""
+def _law(robot, q, path, now, command, kp, bounds):
+    """The limited tracking law at (q, now) and the EE velocity ‖J_n q̇_null‖ its shape part
+    adds (zero up to rounding)."""
     ee_position, ee_jacobian = robot.ee_kinematics(q)
     error = path.position(now) - ee_position[robot.task_rows]
-    qdot, null_part = tracking_law(
-        ee_jacobian, path.velocity(now), error, command.null_velocity, kp
+    rate = limited_tracking_law(
+        ee_jacobian, path.velocity(now) + kp * error, command.null_velocity, *bounds
     )
-    leak = float(np.linalg.norm(ee_jacobian @ null_part))
-    qdot, limited = saturate(qdot - null_part, null_part, limit)
-    return qdot, limited, leak
-
-
-def saturate(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Joint velocity ``task + α·null`` within ``|q̇_k| ≤ limit_k``, shrinking the shape first.
-
-    The largest α ∈ [0, 1] that keeps every joint within its limit scales the null-space part
-    (the EE task is untouched); if the task part alone exceeds a limit, the null part is
-    dropped and the task part scaled down uniformly (direction kept, the EE lags). Returns ``(q̇, limited)``.
-    """
-    if np.all(np.abs(task + null) <= limit):
-        return task + null, False
-    if np.any(np.abs(task) > limit):
-        return task / float(np.max(np.abs(task) / limit)), True
-    with np.errstate(divide="ignore", invalid="ignore"):
-        upper = np.where(null > 0, (limit - task) / null, np.inf)
-        lower = np.where(null < 0, (-limit - task) / null, np.inf)
-    alpha = float(np.clip(min(upper.min(), lower.min()), 0.0, 1.0))
-    return task + alpha * null, True
+    return rate, float(np.linalg.norm(ee_jacobian @ rate.null_part))
 
 
 def _show(viewer, q, t, command, window) -> None:
