@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..nullspace import DEFAULT_RTOL, compact_svd, rank_tolerance
+from ..nullspace import DEFAULT_RTOL, rank_tolerance
 
 
 def tracking_law(
@@ -52,7 +52,8 @@ def resolve_task(
     singular values up to the tolerance of :func:`~avoidman.nullspace.rank_tolerance` count as
     zero, so near a singularity the pseudo-inverse does not divide by them.
     """
-    u, sigma, v = compact_svd(ee_jacobian)
+    u, sigma, vt = np.linalg.svd(ee_jacobian, full_matrices=False)  # signs do not matter here
+    v = vt.T
     tolerance = rank_tolerance(sigma[0], ee_jacobian.shape, rtol)
     keep = sigma > tolerance
     inverse = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=keep)

@@ -282,6 +282,8 @@ class Scene:
             ValueError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips, batched=False)
+        if not self.in_collision(r[None])[0]:  # the culled test first: most shapes are clear
+            return []
         pts = _points_along_links(r, self._points_per_link)  # (n, N, d)
         flat = pts.reshape(-1, pts.shape[-1])
         records: list[tuple[int, int, int, Collision]] = []
