@@ -51,3 +51,10 @@ def test_pa10_corner_whole_run_tracks_within_a_millimetre(pa10_corner, make):
     assert np.all(np.abs(log.qdot) <= robot.velocity_limit * (1 + 1e-9))
     if make is not NoPreview:  # the minimum-norm shape is not steered away from the wall
         assert not log.collided.any()
+        # published: the avoidance ability of links 3-5 grows as the EE comes nearer the base
+        # (failed for multiple preview while it averaged joint vectors of different copies of
+        # a shape: correlation +0.89)
+        after = log.t >= 20.0
+        shoulder = np.array([0.0, 0.0, 0.317])
+        distance = np.linalg.norm(log.tips[after, -1] - shoulder, axis=1)
+        assert np.corrcoef(log.sv[after, 2, 0], distance)[0, 1] < -0.9

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
 from .law import shape_error
 
@@ -110,8 +111,15 @@ class MultiplePreview(Controller):
         v = K_v \\Big(\\sum_{k=1}^{p} k_k\\, \\tilde q_d(t_k^*) - q\\Big),\\qquad \\sum_k k_k = 1
 
     Every period, a 1-step GA with one population per future time runs one generation at
-    r_d(t_k^*) (read through the camera window) and offers its best shape q̃_d(t_k^*). The
-    difference is taken the short way round for unlimited joints.
+    r_d(t_k^*) (read through the camera window) and offers its best shape q̃_d(t_k^*). A shape
+    has several joint vectors with the same link tips (and so the same σ, E, U, S: flips of
+    roll-pitch-roll groups, joints that move no tip, 2π turns; see
+    :mod:`avoidman.kinematics.symmetry`), and the GA may offer any of them: each q̃_d(t_k^*) is
+    taken as its copy nearest q before the weighted sum, which would otherwise average joint
+    vectors of different copies into a shape that is none of them (found on the PA10, whose
+    three future shapes sat on different shoulder/wrist flips and drove the arm away from the
+    best shape after the corner). The difference is taken the short way round for unlimited
+    joints.
 
     **GA settings of the controller.** The populations must *track* their optimum from period
     to period (DESIGN §5): the law above is a local servo on q̃ − q, with no collision check
@@ -188,6 +196,7 @@ class MultiplePreview(Controller):
             initial_q=None if context.q0 is None else context.q0[None],
             **self.ga_options,
         )
+        self.symmetries = shape_symmetries(context.robot)
         self.kv_vector = np.broadcast_to(np.asarray(self.kv, dtype=float), (context.robot.n,))
 
     def future_times(self, t: float) -> np.ndarray:
@@ -200,7 +209,7 @@ class MultiplePreview(Controller):
         target_shape = np.zeros_like(q)
         shapes = []
         for weight, result in zip(self.weights, results, strict=True):
-            shape = result.q if result.ok else q
+            shape = self.symmetries.nearest(result.q, q) if result.ok else q
             shapes.append(shape)
             target_shape += weight * (q + shape_error(self.context.robot, shape, q))
         velocity = self.kv_vector * shape_error(self.context.robot, target_shape, q)
