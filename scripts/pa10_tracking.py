@@ -20,9 +20,13 @@ Writes to DIR (default ``out/pa10_tracking/``), per variant and controller
 ¹M_i over time, one plot per link 3..7, cm/rad), ``ellipsoids.png`` (the arm and the avoidance
 ellipsoid of every link with rank ≥ 1 at its tip, t = 0, 4, …, 36 s; a rank-2 ellipsoid is a
 flat ellipse, rank 1 a segment) and ``observations.json``; and ``observations.json`` for the
-whole run. The observations are compared with the published ones: links 1, 2, 6, 7 have no
-avoidance ability; links 3–5 show peaks around 15–21 s and grow as the EE comes nearer the
-base.
+whole run. The observations are compared with the published ones, one ``[agrees]`` /
+``[DIFFERS]`` line each: links 1, 2, 6, 7 have no avoidance ability; links 3–5 show peaks
+around 15–21 s (tested as a local peak of σ1 within 17–23 s, 5 % above both ends: the corner
+is the mirror image of the start, y → −y, so the best σ over all shapes is the same at t = 0
+and t = 20 s and only the run's passage past its nearly stretched shape can make a peak there)
+and grow as the EE comes nearer the base (σ1 against the EE's distance from the shoulder after
+20 s, correlation below −0.8).
 """
 
 from __future__ import annotations
@@ -146,6 +150,10 @@ def observations(log, robot) -> dict:
                     "sigma1_at_0_20_24_36_s": [
                         float(first[int(np.argmin(np.abs(t - x)))]) for x in (0, 20, 24, 36)
                     ],
+                    # "peaks around the corner": the corner mirrors the start (y -> -y), so
+                    # the geometry gives it nothing special; what a run can show there is a
+                    # local peak of σ1 while the arm passes its nearly stretched shape
+                    "corner_peak": _local_peak(t, first, 17.0, 23.0),
                     # "grows as the EE comes nearer the base": σ1 against the EE's distance
                     # from the shoulder over the second leg (t >= 20 s, the EE approaches)
                     "corr_sigma1_vs_ee_distance_after_20s": float(
@@ -158,6 +166,47 @@ def observations(log, robot) -> dict:
         float(ee_distance[int(np.argmin(np.abs(t - x)))]) for x in (0, 20, 36)
     ]
     return out
+
+
+def _local_peak(t, values, start, end) -> dict:
+    """The largest value within [start, end] s, when, and whether it stands above both ends
+    by 5 % (a local peak rather than a slope)."""
+    inside = np.flatnonzero((t >= start) & (t <= end))
+    k = inside[int(np.argmax(values[inside]))]
+    ends = values[inside[0]], values[inside[-1]]
+    return {
+        "time_s": float(t[k]),
+        "value": float(values[k]),
+        "at_ends": [float(x) for x in ends],
+        "is_peak": bool(values[k] > 1.05 * max(ends)),
+    }
+
+
+def verdicts(obs: dict) -> list[str]:
+    """The published observations, one line each: [agrees] or [DIFFERS] with the numbers."""
+    links = obs["links"]
+    none = [int(k) for k, v in links.items() if v["none"]]
+    middle = [links[str(k)] for k in (3, 4, 5) if not links[str(k)]["none"]]
+    peaks = [v["corner_peak"] for v in middle]
+    correlations = [v["corr_sigma1_vs_ee_distance_after_20s"] for v in middle]
+    rows = [
+        (none == [1, 2, 6, 7], f"links 1, 2, 6, 7 have no avoidance ability: none = {none}"),
+        (
+            len(middle) == 3 and all(p["is_peak"] for p in peaks),
+            "links 3-5 peak around the corner (local peak of σ1 within 17-23 s): "
+            + ", ".join(
+                f"{p['value']:.1f} at {p['time_s']:.1f} s (ends {p['at_ends'][0]:.1f}/"
+                f"{p['at_ends'][1]:.1f})"
+                for p in peaks
+            ),
+        ),
+        (
+            len(middle) == 3 and all(c < -0.8 for c in correlations),
+            "links 3-5 grow as the EE comes nearer the base: corr(σ1, EE distance) after 20 s "
+            + ", ".join(f"{c:+.2f}" for c in correlations),
+        ),
+    ]
+    return [f"[{'agrees' if ok else 'DIFFERS'}] {text}" for ok, text in rows]
 
 
 def describe(obs: dict) -> list[str]:
@@ -305,7 +354,7 @@ def main(argv=None) -> int:
             f"{summary['saturated_steps']}, min S {summary['min_S']:.0f}, mean S "
             f"{summary['mean_S']:.0f}, wall {summary['wall_time_s']:.1f} s"
         )
-        for line in describe(obs):
+        for line in describe(obs) + verdicts(obs):
             print(line)
     wall = time.perf_counter() - started
     report["wall_time_s"] = wall
