@@ -10,9 +10,8 @@ cost in ¹E. Both maps run over (q1, q2) in [0°, 360°) at 1° with the better 
 Writes ``maps.png`` and ``optima.png`` to DIR (default ``out/map_amsi_vs_amsip/``) and prints the
 numbers of both optima.
 
-The scene comes from ``avoidman.load_scenario("planar_steps")`` when the scenario files are
-installed. Without them the script builds the documented reconstruction itself (see
-:func:`fallback_scene`) and says so.
+The scene is that of the bundled ``planar_steps`` scenario (``avoidman.load_scenario``); its
+TOML documents the reconstruction of the object.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ import numpy as np
 import avoidman as am
 from avoidman.indices import amsi, amsip, potential
 from avoidman.optimize.maps import distribution_map
-from avoidman.scene import Polygon, PotentialShells, Scene
+from avoidman.scene import Scene
 from avoidman.viz.plots import (
     draw_planar_arm,
     draw_scene,
@@ -40,47 +39,9 @@ UNIT = 0.01  # metres per centimetre
 PATH_CM = [(10, 140), (85, 140), (85, 215), (160, 215), (160, 140), (235, 140)]
 
 
-def fallback_scene() -> Scene:
-    """The planar_steps object as the issue describes it, for when no scenario file exists.
-
-    NOTE: stand-in until ``avoidman/scenarios/planar_steps.toml`` is bundled. The EE path
-    A(10,140) B(85,140) C(85,215) D(160,215) E(160,140) F(235,140) cm runs along the top of a
-    stepped object that lies on the lower side of the path. The object's surface is the path
-    moved 5 cm into the object (so the EE on the path is outside it, in the second shell at the
-    step's corners), and the object is 75 cm deep below its lower level (down to y = 60 cm), so
-    that the arm, based at the origin, must reach around its left end. Shells: Δh = 5 cm with the
-    published values -40000 / -3000 / -25 / -5; 10 points per link.
-    """
-    clearance = 5.0
-    vertices_cm = [
-        (10.0, 140.0 - clearance),
-        (85.0 + clearance, 140.0 - clearance),
-        (85.0 + clearance, 215.0 - clearance),
-        (160.0 - clearance, 215.0 - clearance),
-        (160.0 - clearance, 140.0 - clearance),
-        (235.0, 140.0 - clearance),
-        (235.0, 60.0),
-        (10.0, 60.0),
-    ]
-    block = Polygon(np.array(vertices_cm) * UNIT, name="planar_steps")
-    return Scene(block, PotentialShells(5.0 * UNIT), points_per_link=10)
-
-
 def load_scene() -> tuple[Scene, str]:
-    loader = getattr(am, "load_scenario", None)
-    if loader is None:
-        try:
-            from avoidman.scenario import load_scenario as loader
-        except ImportError:
-            loader = None
-    if loader is not None:
-        try:
-            return loader("planar_steps").scene, "scenario file planar_steps"
-        except (ValueError, FileNotFoundError, KeyError) as error:
-            note = f"planar_steps scenario not loadable ({error}); "
-    else:
-        note = "avoidman.load_scenario not available; "
-    return fallback_scene(), note + "using the reconstruction built in this script"
+    """The working scene of the bundled ``planar_steps`` scenario, and where it came from."""
+    return am.load_scenario("planar_steps").scene, "scenario file planar_steps"
 
 
 def shape_report(robot, scene, name: str, q: np.ndarray) -> tuple[str, dict]:
