@@ -7,22 +7,21 @@ from collections.abc import Iterable
 import numpy as np
 
 
-def as_float_array(value, name: str) -> np.ndarray:
-    """Convert ``value`` to a float array, naming ``name`` when that is impossible."""
+def as_float_array(value, name: str, expected: str = "an array of numbers") -> np.ndarray:
+    """Convert ``value`` to a float array, naming ``name`` and what was ``expected`` if impossible."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be an array of numbers, got {value!r}") from error
+        raise ValueError(f"{name} must be {expected}, got {value!r}") from error
     return array
 
 
 def check_finite(array: np.ndarray, name: str) -> np.ndarray:
-    """Raise ``ValueError`` naming the first non-finite entry of ``array``."""
+    """Raise ``ValueError`` naming the first non-finite entry of ``array`` (and where it is)."""
     if not np.all(np.isfinite(array)):
-        bad = np.argwhere(~np.isfinite(array))[0]
-        raise ValueError(
-            f"{name} must be finite, got {array[tuple(bad)]} at index {tuple(int(b) for b in bad)}"
-        )
+        bad = tuple(int(b) for b in np.argwhere(~np.isfinite(array))[0])
+        where = f" at index {bad}" if bad else ""
+        raise ValueError(f"{name} must be finite, got {array[bad]}{where}")
     return array
 
 

@@ -10,6 +10,8 @@ import numpy as np
 import yourdfpy
 from lxml import etree
 
+from .._validation import as_float_array
+
 __all__ = ["planar_urdf", "write_planar_urdf"]
 
 _PITCH_Z_ONTO_X = math.pi / 2.0  # turns a URDF cylinder (along z) onto +x
@@ -26,12 +28,7 @@ _BASE_COLOR = (0.5, 0.5, 0.5, 1.0)
 
 def _validate_lengths(lengths: Sequence[float]) -> np.ndarray:
     """Return the link lengths as a float array or raise ``ValueError``."""
-    try:
-        arr = np.asarray(lengths, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"lengths must be a 1-D sequence of finite positive numbers, got {lengths!r}"
-        ) from exc
+    arr = as_float_array(lengths, "lengths", "a 1-D sequence of finite positive numbers")
     if arr.ndim != 1:
         raise ValueError(
             f"lengths must be a 1-D sequence of finite positive numbers, "

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import as_float_array, check_finite
+
 
 def as_finite_array(value: object, name: str) -> np.ndarray:
     """Convert ``value`` to a float array and check that every entry is finite.
@@ -18,17 +20,7 @@ def as_finite_array(value: object, name: str) -> np.ndarray:
     Raises:
         ValueError: If ``value`` is not numeric or holds NaN or infinity.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{name} must be an array of real numbers, got {type(value).__name__}: {value!r}"
-        ) from exc
-    if not np.all(np.isfinite(arr)):
-        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
-        where = f" at index {bad}" if bad else ""
-        raise ValueError(f"{name} must be finite, got {arr[bad]}{where}")
-    return arr
+    return check_finite(as_float_array(value, name, "an array of real numbers"), name)
 
 
 def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from avoidman.scene._validate import as_finite_array
+from .._validation import as_float_array
+from ._validate import as_finite_array
 
 PUBLISHED_VALUES: tuple[float, ...] = (-40000.0, -3000.0, -25.0, -5.0)
 """The published layer values: v_0 = -40000 inside the object, then -3000, -25, -5 for 3 shells."""
@@ -158,12 +159,7 @@ class PotentialShells:
 
 def _as_distances(value: object) -> np.ndarray:
     """Signed distances as a float array, rejecting NaN (+-inf are allowed)."""
-    try:
-        d = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"signed_distance must be an array of real numbers, got {value!r}"
-        ) from exc
+    d = as_float_array(value, "signed_distance", "an array of real numbers")
     if np.any(np.isnan(d)):
         raise ValueError(f"signed_distance must not be NaN, got {d!r}")
     return d
