@@ -45,3 +45,21 @@ def test_a_flipped_copy_maps_back_to_the_configuration_itself(pa10):
     np.testing.assert_allclose(pa10.tip_positions(flipped), pa10.tip_positions(q), atol=1e-12)
     assert np.linalg.norm(flipped - q) > 3.0
     np.testing.assert_allclose(symmetries.nearest(flipped, q), q, atol=1e-12)
+
+
+def test_several_shapes_at_once_are_each_mapped_alone(pa10):
+    symmetries = shape_symmetries(pa10)
+    shapes = pa10.random_configurations(5, seed=3)
+    q = pa10.random_configurations(1, seed=4)[0]
+    together = symmetries.nearest(shapes, q)
+    alone = np.array([symmetries.nearest(shape, q) for shape in shapes])
+    np.testing.assert_array_equal(together, alone)
+
+
+def test_a_joint_with_more_than_a_turn_of_range_takes_the_turn_nearest_q():
+    robot = am.load_robot("pa10")
+    symmetries = shape_symmetries(robot)
+    q = np.deg2rad([10.0, 40.0, -20.0, 60.0, 200.0, -45.0, 15.0])  # E2 at 200° (limit ±255°)
+    shape = q.copy()
+    shape[4] -= 2 * np.pi  # the same E2 at -160°
+    np.testing.assert_allclose(symmetries.nearest(shape, q), q, atol=1e-12)

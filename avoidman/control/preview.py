@@ -206,11 +206,10 @@ class MultiplePreview(Controller):
         times = self.future_times(t)
         targets = np.atleast_2d(window.position(times))
         results = self.ga.step_many(targets)
+        offered = np.array([result.q if result.ok else q for result in results])
+        shapes = list(self.symmetries.nearest(offered, q))
         target_shape = np.zeros_like(q)
-        shapes = []
-        for weight, result in zip(self.weights, results, strict=True):
-            shape = self.symmetries.nearest(result.q, q) if result.ok else q
-            shapes.append(shape)
+        for weight, shape in zip(self.weights, shapes, strict=True):
             target_shape += weight * (q + shape_error(self.context.robot, shape, q))
         velocity = self.kv_vector * shape_error(self.context.robot, target_shape, q)
         return Command(

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -48,52 +49,73 @@ class ShapeSymmetries:
     upper: np.ndarray
     revolute: np.ndarray
 
-    def nearest(self, shape: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """The joint vector of ``shape``'s shape nearest ``q`` (Euclidean, in joint space).
+    @cached_property
+    def _copies(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every combination of flips as an affine map ``copy = sign ⊙ shape + offset``.
 
-        Every combination of flips is tried; each joint then takes the 2π-shift nearest q_k
-        within its limits, free joints take q_k itself. Copies that cannot be placed within
-        the limits are skipped; ``shape`` itself (with free joints set to q) always qualifies
-        when it is within its limits.
+        Returns ``(sign, offset)``, each (C, n), C = 2^len(flips); the flips are applied in
+        order, so overlapping ones compose.
+        """
+        uses = np.array(list(itertools.product((False, True), repeat=len(self.flips))), bool)
+        uses = uses.reshape(-1, len(self.flips))
+        n = self.revolute.size
+        sign, offset = np.ones((len(uses), n)), np.zeros((len(uses), n))
+        for column, k in enumerate(self.flips):
+            use = uses[:, column]
+            offset[use, k] += np.pi
+            sign[use, k + 1] *= -1.0
+            offset[use, k + 1] *= -1.0
+            offset[use, k + 2] += np.pi
+        return sign, offset
+
+    @cached_property
+    def _wrapping(self) -> np.ndarray:
+        """Revolute joints with limits, which a 2π turn may bring within them or nearer q (an
+        unbounded joint's difference is taken the short way round anyway)."""
+        return np.flatnonzero(self.revolute & np.isfinite(self.upper - self.lower))
+
+    def nearest(self, shape: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The joint vectors of ``shape``'s shapes nearest ``q`` (Euclidean, in joint space).
+
+        Every combination of flips is tried; each joint that a 2π turn keeps within its
+        limits takes the turn nearest q_k, free joints take q_k itself. Copies outside the
+        limits are skipped; ``shape`` itself (with free joints set to q) always qualifies when
+        it is within its limits (and is returned when no copy is).
 
         Args:
-            shape: (n,) a configuration of the shape.
+            shape: (n,) a configuration of the shape, or (p, n) several shapes.
             q: (n,) the reference configuration (within its limits).
 
         Returns:
-            (n,) the nearest copy.
+            The nearest copies, shaped as ``shape``.
         """
         shape = np.asarray(shape, dtype=float)
         q = np.asarray(q, dtype=float)
-        best, best_distance = shape, np.inf
-        for subset in itertools.product((False, True), repeat=len(self.flips)):
-            copy = shape.copy()
-            for k, use in zip(self.flips, subset, strict=True):
-                if use:
-                    copy[k] += np.pi
-                    copy[k + 1] = -copy[k + 1]
-                    copy[k + 2] += np.pi
-            copy = self._wrap_towards(copy, q)
-            if copy is None:
-                continue
-            copy[list(self.free)] = q[list(self.free)]
-            distance = float(np.linalg.norm(copy - q))
-            if distance < best_distance:
-                best, best_distance = copy, distance
-        return best
-
-    def _wrap_towards(self, copy: np.ndarray, q: np.ndarray) -> np.ndarray | None:
-        """Each revolute joint shifted by a multiple of 2π to lie within its limits, nearest q."""
-        out = copy.copy()
-        for k in np.flatnonzero(self.revolute):
-            turns = np.round((q[k] - copy[k]) / (2.0 * np.pi)) + np.array([0.0, -1.0, 1.0])
-            values = copy[k] + 2.0 * np.pi * turns
-            inside = values[(values >= self.lower[k] - 1e-12) & (values <= self.upper[k] + 1e-12)]
-            if inside.size == 0:
-                return None
-            out[k] = inside[np.argmin(np.abs(inside - q[k]))]
-        inside = np.all((out >= self.lower - 1e-12) & (out <= self.upper + 1e-12))
-        return out if inside else None
+        span = (self.upper - self.lower)[self._wrapping]
+        if not self.flips and not self.free and not np.any(span > 2.0 * np.pi):
+            return shape.copy()  # a shape within its limits is its only copy
+        shapes = np.atleast_2d(shape)
+        sign, offset = self._copies
+        copies = sign * shapes[:, None, :] + offset  # (p, C, n)
+        wrap = self._wrapping
+        if wrap.size:
+            angles = copies[..., wrap]
+            angles += 2.0 * np.pi * np.round((q[wrap] - angles) / (2.0 * np.pi))
+            for turn in (-2.0 * np.pi, 2.0 * np.pi):  # back inside, or nearer q, by one turn
+                moved = angles + turn
+                better = (moved >= self.lower[wrap]) & (moved <= self.upper[wrap])
+                better &= (angles < self.lower[wrap]) | (angles > self.upper[wrap])
+                angles = np.where(better, moved, angles)
+            copies[..., wrap] = angles
+        free = list(self.free)
+        copies[..., free] = q[free]
+        inside = np.all((copies >= self.lower - 1e-12) & (copies <= self.upper + 1e-12), axis=-1)
+        distance = np.where(inside, np.linalg.norm(copies - q, axis=-1), np.inf)
+        best = np.argmin(distance, axis=1)
+        out = copies[np.arange(len(shapes)), best]
+        none = ~inside.any(axis=1)
+        out[none] = shapes[none]
+        return out.reshape(shape.shape)
 
 
 def shape_symmetries(robot, seed: int = 0, atol: float = 1e-9) -> ShapeSymmetries:
