@@ -6,8 +6,10 @@ For the planar arm (``planar_steps``) and the PA10 (``pa10_corner``), at the con
 the first ``--periods`` periods of a multiple-preview run (so the states are realistic), medians
 of:
 
-- **law**: :func:`avoidman.control.law.tracking_law` on one configuration (J_n⁺ by the compact
-  SVD, the tracking term and the null-space projection L_n v), J_n given;
+- **law**: the law as the loop evaluates it on one configuration, J_n given: the q̇ bounds of
+  the step (:func:`avoidman.control.limits.joint_rate_bounds`) and
+  :func:`avoidman.control.limits.limited_tracking_law` (J_n⁺ by one SVD, the tracking term, the
+  null-space projection L_n v, and the joint-limit scheme when a bound is met);
 - **controller alone** (target ≤ 0.1 ms): the law plus what the multiple-preview controller does
   besides the GA — reading r_d(t + k t̃) through the camera window, the weighted sum of the p
   future shapes and K_v (q̃ − q) — timed as ``command`` with the GA replaced by its recorded
@@ -37,12 +39,18 @@ import numpy as np
 
 from avoidman.cli.simulate import controller_hints, make_controller
 from avoidman.control import Command, ControlContext, MultiplePreview
-from avoidman.control.law import tracking_law
+from avoidman.control.limits import joint_rate_bounds, limited_tracking_law
 from avoidman.scenario import load_scenario
 from avoidman.sim.loop import simulate
 from avoidman.sim.window import PreviewWindow
 
 SCRIPTS = Path(__file__).resolve().parent
+
+
+def loop_law(robot, q, jn, velocity, error, null, kp, h):
+    """The law as the loop evaluates it: q̇ bounds over a step h, then the limited law."""
+    bounds = joint_rate_bounds(q, robot.lower, robot.upper, robot.velocity_limit, h)
+    return limited_tracking_law(jn, velocity + kp * error, null, *bounds)
 
 
 def _median_ms(function, repeat: int) -> float:
@@ -105,9 +113,13 @@ def bench_scenario(name: str, periods: int, repeat: int, profile: bool = False) 
         prepared.append((jacobians[-1], path.velocity(t), path.position(t) - tips[-1, rows], q))
     null = np.full(robot.n, 0.1)
     law_samples = []
-    for jn, velocity, error, _ in prepared:
+    h = dt / 2  # the loop's two midpoint substeps
+    for jn, velocity, error, q in prepared:
         law_samples.append(
-            _median_ms(lambda jn=jn, v=velocity, e=error: tracking_law(jn, v, e, null, kp), 5)
+            _median_ms(
+                lambda jn=jn, v=velocity, e=error, q=q: loop_law(robot, q, jn, v, e, null, kp, h),
+                5,
+            )
         )
     kin_ms = float(
         np.median([_median_ms(lambda q=q: robot.kinematics(q), 5) for _, q in states[:60]])
@@ -138,12 +150,15 @@ def bench_scenario(name: str, periods: int, repeat: int, profile: bool = False) 
         command = full.command(t, q, window)
         middle = time.perf_counter()
         tips, jacobians = robot.kinematics(q)
-        tracking_law(
+        loop_law(
+            robot,
+            q,
             jacobians[-1],
             path.velocity(t),
             path.position(t) - tips[-1, rows],
             command.null_velocity,
             kp,
+            h,
         )
         return middle
 
@@ -159,8 +174,8 @@ def bench_scenario(name: str, periods: int, repeat: int, profile: bool = False) 
         profiler = Profiler(interval=0.0002)
         profiler.start()
         for _ in range(max(1, repeat // len(prepared) + 1)):
-            for jn, velocity, error, _ in prepared:
-                tracking_law(jn, velocity, error, null, kp)
+            for jn, velocity, error, q in prepared:
+                loop_law(robot, q, jn, velocity, error, null, kp, h)
         for t, q in states:
             one_period(t, q)
         profiler.stop()
