@@ -210,3 +210,54 @@ def test_a_path_out_of_reach_is_reported_with_its_time_and_point():
         check_path_reach(robot, path)
     with pytest.raises(ValueError, match="m = 2"):
         check_path_reach(robot, PA10Path())
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        Polyline(STEPS_CM / 100.0, 0.075),
+        PA10Path(),
+        Polyline(np.random.default_rng(3).normal(size=(7, 3)), 0.3),
+        FunctionPath(lambda t: np.stack([np.cos(t), np.sin(t)], axis=-1), None, math.pi),
+    ],
+    ids=["steps", "pa10", "random3d", "function"],
+)
+def test_a_single_float_gives_the_numbers_of_the_array_path_bit_for_bit(path):
+    rng = np.random.default_rng(0)
+    corners = getattr(path, "corner_times", np.array([]))
+    end = path.duration
+    t = np.concatenate(
+        [rng.uniform(-1.0, end + 1.0, 300), corners, [-0.0, 0.0, end, np.nextafter(end, 0.0)]]
+    )
+    positions, velocities = path.position(t), path.velocity(t)
+    for k, time in enumerate(t):
+        for scalar in (float(time), np.float64(time)):
+            position, velocity = path.position(scalar), path.velocity(scalar)
+            assert position.shape == velocity.shape == (path.dimension,)
+            np.testing.assert_array_equal(position, positions[k])
+            np.testing.assert_array_equal(velocity, velocities[k])
+    np.testing.assert_array_equal(path.position(0), path.position(np.array(0.0)))
+
+
+def test_a_single_float_is_still_checked_and_the_results_are_fresh_arrays(steps):
+    for bad in (math.nan, math.inf, -math.inf, np.float64("nan")):
+        with pytest.raises(ValueError, match="t must be finite"):
+            steps.position(bad)
+        with pytest.raises(ValueError, match="t must be finite"):
+            steps.velocity(bad)
+    first = steps.position(60.0)
+    first[:] = 0.0
+    np.testing.assert_array_equal(steps.position(60.0), STEPS_CM[-1] / 100.0)
+    moving = steps.velocity(5.0)
+    moving[:] = 0.0
+    np.testing.assert_array_equal(steps.velocity(5.0), [0.075, 0.0])
+
+
+def test_a_subclass_overriding_the_array_method_is_used_for_single_floats_too():
+    class Shifted(Polyline):
+        def _position(self, t):
+            return super()._position(t) + 1.0
+
+    path = Shifted([[0.0, 0.0], [1.0, 0.0]], 1.0)
+    np.testing.assert_array_equal(path.position(0.5), [1.5, 1.0])
+    np.testing.assert_array_equal(path.position(0.5), path.position([0.5])[0])

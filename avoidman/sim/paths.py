@@ -4,19 +4,46 @@ from __future__ import annotations
 
 import math
 import numbers
+from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+#: Integers up to this magnitude convert to float exactly (larger ones take the checked path).
+_EXACT_INT = 2**53
+
+
+def _scalar_time(t: object) -> float | None:
+    """t as a float when it is a finite Python / numpy float or a small int, else ``None``.
+
+    The per-period hot path: a control loop asks for r_d(t) with a plain float several times a
+    period, and the checks of :func:`_times` (an array conversion, ``isfinite``, ``all``) cost
+    more than the evaluation itself. Anything else (arrays, NaN, infinity, strings, ...) returns
+    ``None`` and goes through :func:`_times`, which converts it or raises its error.
+    """
+    kind = type(t)
+    if kind is float or kind is np.float64:
+        x = float(t)
+    elif kind is int and -_EXACT_INT <= t <= _EXACT_INT:
+        x = float(t)
+    else:
+        return None
+    return x if x - x == 0.0 else None  # NaN - NaN and inf - inf are NaN
+
 
 def _times(t: object) -> np.ndarray:
     """Times as a float array of any shape, rejecting non-numbers and NaN / infinity."""
-    try:
-        arr = np.asarray(t, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"t must be a time or an array of times in seconds, got {t!r}") from exc
-    if not np.all(np.isfinite(arr)):
+    if type(t) is np.ndarray and t.dtype == np.float64:
+        arr = t
+    else:
+        try:
+            arr = np.asarray(t, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"t must be a time or an array of times in seconds, got {t!r}"
+            ) from exc
+    if not np.isfinite(arr).all():
         bad = arr[~np.isfinite(arr)].reshape(-1)[0]
         raise ValueError(f"t must be finite, got {bad!r}")
     return arr
@@ -51,7 +78,13 @@ class Path:
     that starts there. Positions are in metres, times in seconds.
 
     Subclasses set ``dimension`` and ``duration`` and implement ``_position`` and
-    ``_velocity`` for trusted times already clamped into [0, T].
+    ``_velocity`` for trusted times already clamped into [0, T] (arrays (p,) → (p, m)). They
+    may add ``_position_at`` and ``_velocity_at``: the same for one trusted float (→ (m,), a
+    new array), the fast path for a plain float t, which skips the array checks; they must
+    give the same numbers as the array methods. The defaults call the array methods, and a
+    subclass that overrides ``_position`` (``_velocity``) without its ``_position_at``
+    (``_velocity_at``) gets the default back, so an inherited scalar method never disagrees
+    with an overridden array method.
 
     Attributes:
         dimension: m, the number of task coordinates (2 for a planar position task, 3 in space).
@@ -60,6 +93,15 @@ class Path:
 
     dimension: int
     duration: float
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        for array_method, scalar_method in (
+            ("_position", "_position_at"),
+            ("_velocity", "_velocity_at"),
+        ):
+            if array_method in cls.__dict__ and scalar_method not in cls.__dict__:
+                setattr(cls, scalar_method, getattr(Path, scalar_method))
 
     def position(self, t: object) -> np.ndarray:
         r"""Desired EE position :math:`r_d(t)`, vectorized over t.
@@ -73,8 +115,11 @@ class Path:
         Raises:
             ValueError: If t is not a number or is NaN or infinite.
         """
+        x = _scalar_time(t)
+        if x is not None:
+            return self._position_at(min(max(x, 0.0), self.duration))
         times = _times(t)
-        flat = np.clip(times.reshape(-1), 0.0, self.duration)
+        flat = np.minimum(np.maximum(times.reshape(-1), 0.0), self.duration)
         return self._position(flat).reshape(*times.shape, self.dimension)
 
     def velocity(self, t: object) -> np.ndarray:
@@ -89,12 +134,20 @@ class Path:
         Raises:
             ValueError: If t is not a number or is NaN or infinite.
         """
+        x = _scalar_time(t)
+        if x is not None:
+            if 0.0 <= x < self.duration:
+                return self._velocity_at(x)
+            return np.zeros(self.dimension)
         times = _times(t)
         flat = times.reshape(-1)
         moving = (flat >= 0.0) & (flat < self.duration)
-        out = np.zeros((flat.size, self.dimension))
-        if np.any(moving):
-            out[moving] = self._velocity(flat[moving])
+        if moving.all():  # np.array: a new array even if a subclass returns a cached one
+            out = np.array(self._velocity(flat), dtype=float)
+        else:
+            out = np.zeros((flat.size, self.dimension))
+            if moving.any():
+                out[moving] = self._velocity(flat[moving])
         return out.reshape(*times.shape, self.dimension)
 
     @property
@@ -112,6 +165,12 @@ class Path:
 
     def _velocity(self, t: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def _position_at(self, t: float) -> np.ndarray:
+        return self._position(np.array([t]))[0]
+
+    def _velocity_at(self, t: float) -> np.ndarray:
+        return self._velocity(np.array([t]))[0]
 
 
 class Polyline(Path):
@@ -168,8 +227,18 @@ class Polyline(Path):
         self._arc = np.concatenate([[0.0], np.cumsum(lengths)])
         self._arc.setflags(write=False)
         self._directions = steps / lengths[:, None]
+        self._steps = steps  # p_{j+1} - p_j
+        self._velocities = self._speed * self._directions
         self.dimension = int(p.shape[1])
         self.duration = float(self._arc[-1] / self._speed)
+        self._interior = self._arc[1:-1]  # the corners s_1 .. s_{k-2}, for the segment search
+        # for the scalar fast path: plain floats and one row array per segment
+        self._interior_list = self._interior.tolist()
+        self._arc_list = self._arc.tolist()
+        self._length_list = lengths.tolist()
+        self._start_rows = list(p[:-1])
+        self._step_rows = list(steps)
+        self._velocity_rows = list(self._velocities)
 
     @property
     def points(self) -> np.ndarray:
@@ -199,20 +268,34 @@ class Polyline(Path):
         return times
 
     def _segment(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment j with s_j <= s < s_{j+1} (the last one from its start on) and s = v t."""
         s = t * self._speed
-        j = np.clip(np.searchsorted(self._arc, s, side="right") - 1, 0, len(self._lengths) - 1)
-        return j, s
+        return np.searchsorted(self._interior, s, side="right"), s
 
     def _position(self, t: np.ndarray) -> np.ndarray:
         j, s = self._segment(t)
         frac = (s - self._arc[j]) / self._lengths[j]
-        out = self._points[j] + frac[:, None] * (self._points[j + 1] - self._points[j])
-        out[t >= self.duration] = self._points[-1]
+        out = self._points[j] + frac[:, None] * self._steps[j]
+        end = t >= self.duration
+        if end.any():
+            out[end] = self._points[-1]
         return out
 
     def _velocity(self, t: np.ndarray) -> np.ndarray:
         j, _ = self._segment(t)
-        return self._speed * self._directions[j]
+        return self._velocities[j]
+
+    def _position_at(self, t: float) -> np.ndarray:
+        # the arithmetic of _position, one float at a time: the same numbers bit for bit
+        if t >= self.duration:
+            return self._points[-1].copy()
+        s = t * self._speed
+        j = bisect_right(self._interior_list, s)
+        frac = (s - self._arc_list[j]) / self._length_list[j]
+        return self._start_rows[j] + frac * self._step_rows[j]
+
+    def _velocity_at(self, t: float) -> np.ndarray:
+        return self._velocity_rows[bisect_right(self._interior_list, t * self._speed)].copy()
 
     def __repr__(self) -> str:
         pts = ", ".join(_fmt(p) for p in self._points)
@@ -263,6 +346,16 @@ class PA10Path(Polyline):
         out[:, 0] = np.where(first, 0.0, self.SPEED)
         out[:, 1] = np.where(first, self.SPEED, 0.0)
         return out
+
+    def _position_at(self, t: float) -> np.ndarray:
+        if t <= self.CORNER_TIME:
+            return np.array([-0.8, -0.5 + self.SPEED * t, 0.6])
+        return np.array([-0.8 + self.SPEED * (t - self.CORNER_TIME), 0.5, 0.6])
+
+    def _velocity_at(self, t: float) -> np.ndarray:
+        if t < self.CORNER_TIME:
+            return np.array([0.0, self.SPEED, 0.0])
+        return np.array([self.SPEED, 0.0, 0.0])
 
     def __repr__(self) -> str:
         return (
