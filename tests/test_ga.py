@@ -254,6 +254,38 @@ def test_initial_configuration_seeds_the_population(planar4, grid_optimum):
     np.testing.assert_array_equal(result.genes, q0[:2])  # in range: kept bit-exact
 
 
+def test_an_initial_configuration_on_the_other_elbow_branch_decodes_to_itself(planar4):
+    q0 = np.array([0.3, 0.8, 0.9, -1.2])  # elbow branch -1; the GA's default branch is +1
+    target = planar4.task_position(q0)
+    seeded = float(indices.amsi(planar4, q0, **CM))
+    ga = OneStepGA(planar4, fitness="amsi", fitness_kwargs=CM, seed=1, initial_q=q0)
+    assert ga.parametrization.branches == (1,)
+    first = ga.step(target)
+    assert first.population_fitness[0] == pytest.approx(seeded, rel=1e-12)  # was 4851 ≠ 6365
+    assert first.fitness >= seeded
+    q, ok, fitness, branch = ga.evaluate(q0[None, :2], target, q0[None])
+    np.testing.assert_allclose(q[0], q0, atol=1e-12)
+    assert ok[0] and branch[0] == -1 and fitness[0] == pytest.approx(seeded, rel=1e-12)
+    for _ in range(5):  # the elite keeps it (or better) at a fixed target
+        assert ga.step(target).fitness >= seeded
+    cold = ga.evaluate(q0[None, :2], target, np.full((1, 4), np.nan))
+    assert cold[3][0] == 1  # a row without a warm start stays on the GA's branch
+
+
+def test_an_initial_configuration_is_the_newton_warm_start_of_its_row(pa10):
+    q0 = pa10.random_configurations(1, seed=1)[0]  # cold Newton finds another IK solution here
+    target = pa10.task_position(q0)
+    ga = OneStepGA(pa10, fitness="amsi", fitness_kwargs=CM, seed=0, initial_q=q0)
+    genes = ga.parametrization.genes_of(q0)[None]
+    cold_q, cold_ok, _, _ = ga.evaluate(genes, target, np.full((1, pa10.n), np.nan))
+    assert not (cold_ok[0] and np.allclose(cold_q[0], q0, atol=1e-6))
+    first = ga.step(target)
+    assert first.population_fitness[0] == pytest.approx(
+        float(indices.amsi(pa10, q0, **CM)), rel=1e-9
+    )
+    assert first.fitness >= first.population_fitness[0]
+
+
 def test_local_search_polishes_a_grid_cell(planar4, grid_optimum):
     par = Parametrization(planar4)
 

@@ -121,7 +121,10 @@ class OneStepGA:
         unfit_margin: see above (``None``: the default for the fitness).
         initial_q: (k, n) or (n,) configurations whose genes replace the first k random
             individuals of every new population, with themselves as IK warm starts (e.g. the
-            arm's present shape).
+            arm's present shape), so that each decodes back to its own configuration at its own
+            EE position: Newton starts from its IK joints; the closed form, which needs no start,
+            takes its elbow branch (also with a fixed ``branch``, for it and its descendants;
+            see :meth:`_warm_on_other_branch`).
 
     Raises:
         ValueError: population < 2, elite ≥ population, elite + immigrants > population, an
@@ -359,8 +362,34 @@ class OneStepGA:
                     best[k][better] = new[better]
                 best[3][better] = b
         q, ok, f, branch = best
+        flip = self._warm_on_other_branch(warm)
+        if flip is not None:  # rare: only configurations from outside (initial_q) start there
+            b = -par.branches[0]
+            rows = targets if targets.ndim == 1 else targets[flip]
+            q_flip, ok_flip, tips, jacobians = par.decode_kinematics(genes[flip], rows, None, b)
+            f_flip = np.full(q_flip.shape[0], -np.inf)
+            if ok_flip.any():
+                f_flip[ok_flip] = self._call_fitness(q_flip[ok_flip], tips, jacobians)
+            q[flip], ok[flip], f[flip], branch[flip] = q_flip, ok_flip, f_flip, b
         ok &= np.isfinite(f)
         return q, ok, f, branch
+
+    def _warm_on_other_branch(self, warm) -> np.ndarray | None:
+        """Rows whose warm start lies on the other elbow branch of a fixed-branch closed form.
+
+        The closed form needs no start, but the branch is what a warm start decides in it: as
+        Newton from a warm start stays on that start's IK solution, a row warm-started from a
+        configuration on the other branch (an ``initial_q`` there, or a descendant of one) is
+        decoded on that branch. Branch +1 puts the last joint in [0, π]; at the fold and at full
+        stretch (sin q_n = 0) the branches coincide and the parametrization's branch is kept.
+        ``None`` when there are no such rows (always for Newton and for ``branch="best"``).
+        """
+        par = self.parametrization
+        if warm is None or par.method != "closed_form" or len(par.branches) != 1:
+            return None
+        with np.errstate(invalid="ignore"):
+            flip = par.branches[0] * np.sin(warm[:, -1]) < -1e-12  # NaN (cold) rows: False
+        return flip if flip.any() else None
 
     def _apply_floor(self, fitness: np.ndarray, ok: np.ndarray) -> np.ndarray:
         if ok.all():
