@@ -30,8 +30,7 @@ class PathPlanning(Controller):
 
     At sample times ``t_j`` (every ``sample_period`` seconds) it collects candidate shapes with
     the EE on r_d(t_j) — the peaks of the planar S map, or for other arms the best individuals of
-    several GA populations run to convergence — and chooses one per sample by dynamic
-    programming:
+    ``candidates`` GA populations (below) — and chooses one per sample by dynamic programming:
 
     .. math::
 
@@ -41,6 +40,31 @@ class PathPlanning(Controller):
     (transitions faster than ``max_joint_speed`` are allowed only at a large penalty, so a plan
     always exists). On line it steers the shape towards the plan interpolated a little ahead:
     ``v = K_v (q_plan(t + lead) − q)``. It is the reference, not a real-time method.
+
+    **GA candidates** (arms without a planar map, e.g. the PA10): one :class:`OneStepGA` with
+    ``candidates`` populations (slots of :meth:`OneStepGA.step_many`: every generation decodes
+    and scores all of them in one batch) runs ``first_generations`` generations at r_d(t_0) and
+    then ``generations`` more at every later sample. The populations carry over from sample to
+    sample, so each sample starts from the previous sample's shapes (genes, and configurations
+    as Newton warm starts) rather than from random ones, and each population follows its peak
+    along the path as the 1-step GA does on line (immigrants and large mutations keep looking
+    for new peaks). A sample's candidates are the best of every population, plus the
+    *continuations* of the ``candidates`` previous candidates with the best dynamic-programming
+    totals so far: the same free joints, the IK joints solved at the new target from
+    themselves. A continuation stays within reach of its predecessor, so the best chain always
+    has a successor without a jump; without them the populations' bests switch between
+    equivalent shapes (a wrist flip; any value of the PA10's W2, which moves no link tip and so
+    leaves S unchanged) and the plan has to take penalised jumps that the servo then chases at
+    full joint speed.
+
+    Until this design every sample ran ``candidates`` fresh GAs for 60 generations each. On
+    ``pa10_corner`` (36 s, 73 samples; ``simulate`` with seeds 0 / 1 / 2) the old planner took
+    75–99 s and produced plans with 54 jumps beyond ω_max Δt (seed 0; mean S of the plan 1107,
+    of the run 274 / 339 / 311, max tracking error 0.082 / 0.051 / 0.049 mm); with the defaults
+    the whole run takes 9–11 s, the per-sample best candidate is as good (seed 0: mean 1109
+    against 1107, within 0.1 % at 72 of 73 samples), the plan has one such jump (mean S 1088:
+    continuity costs 2 %), and the run follows it: mean S 1037 / 857 / 1050, max tracking
+    error 0.069 / 0.060 / 0.038 mm, no collision.
 
     Args:
         sample_period: Δt between planned shapes (s).
@@ -54,6 +78,12 @@ class PathPlanning(Controller):
         kv: K_v (1/s).
         lead: how far ahead of t the plan is read (s).
         map_step_deg: grid step of the planar maps.
+        progress: show a progress bar over the samples.
+        first_generations: GA generations at the first sample (GA candidates only).
+        generations: GA generations at every later sample (GA candidates only). On
+            ``pa10_corner``, seed 0 (mean S of the run and of the plan, run time): 5 gives
+            1017 and 1042 in 5 s, 10 gives 1037 and 1088 in 9 s, 20 gives 695 and 1067 in 14 s
+            (more generations let the populations' bests move further between samples).
     """
 
     name = "planning"
@@ -68,6 +98,8 @@ class PathPlanning(Controller):
         lead: float = 1.0,
         map_step_deg: float = 3.0,
         progress: bool = False,
+        first_generations: int = 60,
+        generations: int = 10,
     ) -> None:
         self.sample_period = float(sample_period)
         self.candidate_count = int(candidates)
@@ -76,6 +108,13 @@ class PathPlanning(Controller):
         self.lead = float(lead)
         self.map_step_deg = float(map_step_deg)
         self.progress = progress
+        self.first_generations = int(first_generations)
+        self.generations = int(generations)
+        if self.first_generations < 1 or self.generations < 1:
+            raise ValueError(
+                "first_generations and generations must be at least 1, got "
+                f"{first_generations!r} and {generations!r}"
+            )
         self.horizon = 0.0
 
     def reset(self, context: ControlContext) -> None:
@@ -88,21 +127,21 @@ class PathPlanning(Controller):
     def make_plan(self, context: ControlContext) -> Plan:
         path = context.path
         times = np.arange(0.0, path.duration + 1e-9, self.sample_period)
-        gather = (
-            self._planar_candidates
-            if context.robot.planar_lengths is not None
-            else self._ga_candidates
-        )
-        candidates = [
-            gather(context, path.position(t))
-            for t in tqdm(times, desc="planning", disable=not self.progress, leave=False)
-        ]
-        if context.q0 is not None:
-            candidates[0] = [
-                (context.q0, candidates[0][0][1] if candidates[0] else 0.0)
-            ] + candidates[0]
+        samples = tqdm(times, desc="planning", disable=not self.progress, leave=False)
+        if context.robot.planar_lengths is not None:
+            candidates = [self._planar_candidates(context, path.position(t)) for t in samples]
+            candidates[0] = self._with_start(context, candidates[0])
+        else:
+            candidates = self._ga_candidates(context, (path.position(t) for t in samples))
         shapes, values = self._dynamic_programming(context.robot, candidates)
         return Plan(times, shapes, values, candidates)
+
+    @staticmethod
+    def _with_start(context, found):
+        """The arm's start shape first, valued as the best candidate (so the plan starts there)."""
+        if context.q0 is None:
+            return found
+        return [(context.q0, found[0][1] if found else 0.0), *found]
 
     def _planar_candidates(self, context, target):
         from ..optimize.maps import distribution_map
@@ -123,35 +162,69 @@ class PathPlanning(Controller):
         )
         return [(peak.q, float(peak.value)) for peak in dmap.peaks(self.candidate_count)]
 
-    def _ga_candidates(self, context, target):
-        found = []
-        for seed in range(self.candidate_count):
-            ga = OneStepGA(
-                context.robot,
-                fitness="amsip" if context.scene is not None else "amsi",
-                scene=context.scene,
-                seed=context.seed * 1000 + seed,
-                fitness_kwargs=context.index_kwargs,
-                initial_q=None if not found else np.array([found[-1][0]]),
-            )
-            for _ in range(60):
-                best = ga.step(target)
-            if best.ok:
-                found.append((best.q, float(best.fitness)))
-        return found
+    def _ga_candidates(self, context, targets):
+        """Candidates at every sample: the best of each population, carried along the path, and
+        the continuations of the previous sample's most promising candidates (class docstring)."""
+        robot = context.robot
+        ga = OneStepGA(
+            robot,
+            fitness="amsip" if context.scene is not None else "amsi",
+            scene=context.scene,
+            seed=context.seed * 1000,  # population k draws from seed * 1000 + k
+            fitness_kwargs=context.index_kwargs,
+        )
+        free = ga.parametrization.free_index
+        candidates, score = [], None
+        for j, target in enumerate(targets):
+            target = np.asarray(target, dtype=float)
+            rows = np.repeat(target[None], self.candidate_count, axis=0)
+            for _ in range(self.first_generations if j == 0 else self.generations):
+                results = ga.step_many(rows)
+            found = [(r.q, float(r.fitness)) for r in results if r.ok]
+            if j == 0:
+                found = self._with_start(context, found)
+                score = np.array([value for _, value in found])
+            else:
+                found += self._continuations(ga, robot, free, candidates[-1], score, found, target)
+                table = self._transitions(robot, candidates[-1], found, score)
+                score = np.max(table, axis=1)
+            candidates.append(found)
+        return candidates
 
-    def _dynamic_programming(self, robot, candidates):
+    def _continuations(self, ga, robot, free, previous, score, found, target):
+        """The ``candidates`` previous candidates with the best totals so far (a beam of the
+        dynamic programme), moved to ``target`` with their free joints held and their IK joints
+        solved from themselves: each stays within reach of its predecessor, so the best chain
+        always has a successor without a jump. Those that repeat a population's best are left
+        out."""
+        beam = np.argsort(-score, kind="stable")[: self.candidate_count]
+        shapes = np.array([previous[k][0] for k in beam])
+        q, ok, fitness, _ = ga.evaluate(shapes[:, free], target, shapes)
+        out = []
+        for k in range(beam.size):
+            if ok[k] and all(
+                np.max(np.abs(shape_error(robot, q[k], other))) > 1e-9 for other, _ in found
+            ):
+                out.append((q[k], float(fitness[k])))
+        return out
+
+    def _transitions(self, robot, previous, current, score):
+        """DP table: ``[a, b]`` = best total ending in ``previous[b]`` (``score[b]``), then
+        ``current[a]``, less the jump between them (and a large penalty beyond ω_max Δt)."""
         limit = self.max_joint_speed * self.sample_period
         penalty = 1e12
+        table = np.empty((len(current), len(previous)))
+        for a, (shape, value) in enumerate(current):
+            for b, (prior, _) in enumerate(previous):
+                jump = np.max(np.abs(shape_error(robot, shape, prior)))
+                table[a, b] = score[b] + value - (penalty if jump > limit else 0.0) - jump
+        return table
+
+    def _dynamic_programming(self, robot, candidates):
         score = [np.array([value for _, value in candidates[0]])]
         back = []
         for j in range(1, len(candidates)):
-            previous, current = candidates[j - 1], candidates[j]
-            table = np.empty((len(current), len(previous)))
-            for a, (shape, value) in enumerate(current):
-                for b, (prior, _) in enumerate(previous):
-                    jump = np.max(np.abs(shape_error(robot, shape, prior)))
-                    table[a, b] = score[-1][b] + value - (penalty if jump > limit else 0.0) - jump
+            table = self._transitions(robot, candidates[j - 1], candidates[j], score[-1])
             back.append(np.argmax(table, axis=1))
             score.append(np.max(table, axis=1))
         choice = [int(np.argmax(score[-1]))]
