@@ -30,19 +30,29 @@ run's mean S with a 95 % t interval (a colliding run's mean is dominated by its 
 so the mean over the successful runs is shown too), and the paired comparison of multiple
 against single preview (instances where exactly one of them succeeds, exact two-sided McNemar p).
 
-Runs are spread over ``--jobs`` processes (default 2, the machine's cores). Measured on the
-2-core machine: 4 to 6 s per 50 s run (of it about 1.8 ms per period is the loop's own logging
-and collision bookkeeping), 4 runs per instance, so N = 100 takes about 17 minutes on 2
-processes and ``--n 30`` about 5 minutes; there is no cheaper faithful setting (same paths, same
-rate, full runs, so that mean S covers the whole run). Writes ``study.json`` (every instance's parameters and every run's
-numbers, and the table) to DIR (default ``out/preview_study/``).
+The instance checks and the independent (instance, controller) runs are spread over ``--jobs``
+worker processes (default ``os.cpu_count()``, at least 1) of a ``ProcessPoolExecutor`` started
+with the ``spawn`` method, with BLAS / OpenMP limited to one thread per worker (the variables
+``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` are set to 1 while the
+workers start, and threadpoolctl, when installed, limits them again in each worker). Every run
+is seeded by its instance as before and the results are gathered in instance and controller
+order, not in the order the runs finish, so the table and ``study.json`` (apart from the
+measured wall times) are the same for every ``--jobs``; ``--jobs 1`` runs in one such worker.
+Measured on the 2-core machine: 4 to 6 s per 50 s run (of it about 1.8 ms per period is the
+loop's own logging and collision bookkeeping), 4 runs per instance, so N = 100 takes about 17
+minutes on 2 processes and ``--n 30`` about 5 minutes; there is no cheaper faithful setting
+(same paths, same rate, full runs, so that mean S covers the whole run). Writes ``study.json``
+(every instance's parameters and every run's numbers, and the table) to DIR (default
+``out/preview_study/``).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
@@ -218,6 +228,47 @@ def check_instance(instance: StudyInstance, gen_seed: int) -> tuple[bool, str, n
         if not np.any(dmap.reachable & (dmap.values > 0.0)):
             return False, f"no shape with S > 0 at t = {t:.0f} s", None
     return True, "ok", q0
+
+
+#: Thread-count variables of the BLAS / OpenMP libraries numpy, scipy and Pinocchio may load.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def single_threaded_children():
+    """Set the thread variables to 1 while worker processes start (restored afterwards).
+
+    A spawned worker imports this module, hence numpy, before any initializer runs, and the BLAS
+    libraries read these variables when they load: the variables must be in the environment the
+    worker inherits.
+    """
+    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
+    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def _init_worker() -> None:
+    """Worker initializer: one BLAS / OpenMP thread (also for libraries already loaded)."""
+    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # the variables set before the worker started are enough
+        return
+    threadpool_limits(1)
+
+
+def make_pool(jobs: int) -> ProcessPoolExecutor:
+    """``jobs`` spawned single-threaded workers (use inside :func:`single_threaded_children`)."""
+    return ProcessPoolExecutor(
+        max(1, jobs), mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker
+    )
 
 
 def _check_job(args):
@@ -396,7 +447,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100, help="instances drawn (default 100)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="worker processes (default: the number of CPUs; at least 1)",
+    )
     parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=CONTROLLERS)
     parser.add_argument("--out", default="out/preview_study", help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -410,7 +466,8 @@ def main(argv=None) -> int:
     jobs = max(1, args.jobs)
 
     checks = {}
-    with ProcessPoolExecutor(jobs) as pool:
+    finished = {}
+    with single_threaded_children(), make_pool(jobs) as pool:
         futures = [pool.submit(_check_job, (args.seed, i)) for i in range(args.n)]
         for future in tqdm(
             as_completed(futures), total=len(futures), desc="checking", disable=args.quiet
@@ -419,15 +476,16 @@ def main(argv=None) -> int:
             checks[index] = (ok, reason, q0)
         kept = sorted(i for i, (ok, _, _) in checks.items() if ok)
         skipped = {i: checks[i][1] for i in sorted(checks) if not checks[i][0]}
-        results: dict[int, dict] = {i: {} for i in kept}
         runs = [(args.seed, i, name, checks[i][2]) for i in kept for name in args.controllers]
         futures = [pool.submit(_run_job, job) for job in runs]
         for future in tqdm(
-            as_completed(futures), total=len(futures), desc="runs", disable=args.quiet
+            as_completed(futures), total=len(futures), desc="runs", unit="run", disable=args.quiet
         ):
             index, name, summary = future.result()
-            results[index][name] = summary
+            finished[index, name] = summary
     wall = time.perf_counter() - started
+    # in instance and controller order, whatever order the runs finished in
+    results = {i: {name: finished[i, name] for name in args.controllers} for i in kept}
 
     rows = table(results, args.controllers)
     print(
