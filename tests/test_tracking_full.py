@@ -7,7 +7,7 @@ import avoidman as am
 from avoidman.control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
 from avoidman.sim import simulate
 
-PLANAR = [NoPreview, SinglePreview, MultiplePreview, PathPlanning]
+CONTROLLERS = [NoPreview, SinglePreview, MultiplePreview, PathPlanning]
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def run(scenario, controller):
     )
 
 
-@pytest.mark.parametrize("make", PLANAR, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("make", CONTROLLERS, ids=lambda c: c.__name__)
 def test_planar_steps_whole_run_tracks_within_a_millimetre(planar_steps, make):
     log = run(planar_steps, make())
     assert log.steps == 1501
@@ -39,9 +39,7 @@ def test_planar_steps_whole_run_tracks_within_a_millimetre(planar_steps, make):
     assert np.max(log.null_leak) < 1e-9
 
 
-@pytest.mark.parametrize(
-    "make", [NoPreview, SinglePreview, MultiplePreview], ids=lambda c: c.__name__
-)
+@pytest.mark.parametrize("make", CONTROLLERS, ids=lambda c: c.__name__)
 def test_pa10_corner_whole_run_tracks_within_a_millimetre(pa10_corner, make):
     log = run(pa10_corner, make())
     robot = pa10_corner.robot

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
 from .law import shape_error
 from .preview import Command, ControlContext, Controller
@@ -38,7 +39,12 @@ class PathPlanning(Controller):
         \\|c_j - c_{j-1}\\|_\\infty \\le \\omega_{\\max} \\Delta t
 
     (transitions faster than ``max_joint_speed`` are allowed only at a large penalty, so a plan
-    always exists). On line it steers the shape towards the plan interpolated a little ahead:
+    always exists). A shape has several joint vectors (:mod:`avoidman.kinematics.symmetry`):
+    the chosen plan keeps, at every sample, the copy nearest the shape before (so interpolation
+    between samples stays on one copy), and the servo aims at the copy nearest the arm (the
+    PA10's W2, which moves no tip, is then not chased). Measuring the DP's jumps between
+    nearest copies as well was tried and left out: on ``pa10_corner`` it made the plan's S
+    higher and the run's lower and less even (mean S 1053 / 962 / 594 for seeds 0 / 1 / 2). On line it steers the shape towards the plan interpolated a little ahead:
     ``v = K_v (q_plan(t + lead) − q)``. It is the reference, not a real-time method.
 
     **GA candidates** (arms without a planar map, e.g. the PA10): one :class:`OneStepGA` with
@@ -64,7 +70,8 @@ class PathPlanning(Controller):
     the whole run takes 9–11 s, the per-sample best candidate is as good (seed 0: mean 1109
     against 1107, within 0.1 % at 72 of 73 samples), the plan has one such jump (mean S 1088:
     continuity costs 2 %), and the run follows it: mean S 1037 / 857 / 1050, max tracking
-    error 0.069 / 0.060 / 0.038 mm, no collision.
+    error 0.069 / 0.060 / 0.038 mm, no collision; with the servo on the nearest copy (above)
+    mean S 1058 / 1055 / 1058, max tracking error 0.023 / 0.024 / 0.036 mm, 8–9 s.
 
     Args:
         sample_period: Δt between planned shapes (s).
@@ -126,6 +133,7 @@ class PathPlanning(Controller):
     # ------------------------------------------------------------------ planning
     def make_plan(self, context: ControlContext) -> Plan:
         path = context.path
+        self.symmetries = shape_symmetries(context.robot)
         times = np.arange(0.0, path.duration + 1e-9, self.sample_period)
         samples = tqdm(times, desc="planning", disable=not self.progress, leave=False)
         if context.robot.planar_lengths is not None:
@@ -134,6 +142,8 @@ class PathPlanning(Controller):
         else:
             candidates = self._ga_candidates(context, (path.position(t) for t in samples))
         shapes, values = self._dynamic_programming(context.robot, candidates)
+        for j in range(1, len(shapes)):  # one copy of each shape: the nearest the one before
+            shapes[j] = self.symmetries.nearest(shapes[j], shapes[j - 1])
         return Plan(times, shapes, values, candidates)
 
     @staticmethod
@@ -247,6 +257,6 @@ class PathPlanning(Controller):
         return shapes[j] + fraction * shape_error(self.context.robot, shapes[j + 1], shapes[j])
 
     def command(self, t, q, window) -> Command:
-        goal = self.planned_shape(t + self.lead)
+        goal = self.symmetries.nearest(self.planned_shape(t + self.lead), q)
         velocity = self.kv * shape_error(self.context.robot, goal, q)
         return Command(velocity, future_shapes=[goal], future_times=[t + self.lead])
