@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from avoidman.cli.simulate import controller_hints, make_controller
-from avoidman.control import Command, ControlContext, MultiplePreview
+from avoidman.control import ControlContext, MultiplePreview
 from avoidman.control.limits import joint_rate_bounds, limited_tracking_law
 from avoidman.scenario import load_scenario
 from avoidman.sim.loop import simulate
@@ -62,26 +62,21 @@ def _median_ms(function, repeat: int) -> float:
     return float(np.median(samples) * 1e3)
 
 
+class _ReplayedGA:
+    """Stands in for the GA: ``step_many`` returns the results it was given."""
+
+    results = None
+
+    def step_many(self, targets):
+        return self.results
+
+
 class _Replay(MultiplePreview):
     """Multiple preview whose GA is replaced by the results it produced in a real run."""
 
     def reset(self, context) -> None:
         super().reset(context)
-        self.replayed = None
-
-    def command(self, t, q, window) -> Command:
-        ga = self.ga
-
-        class _Cached:
-            @staticmethod
-            def step_many(targets, cached=self.replayed):
-                return cached
-
-        self.ga = _Cached
-        try:
-            return super().command(t, q, window)
-        finally:
-            self.ga = ga
+        self.real_ga, self.ga = self.ga, _ReplayedGA()
 
 
 def bench_scenario(name: str, periods: int, repeat: int, profile: bool = False) -> dict:
@@ -134,7 +129,7 @@ def bench_scenario(name: str, periods: int, repeat: int, profile: bool = False) 
     besides = []
     for t, q in states[:: max(1, len(states) // 60)]:
         window = PreviewWindow(path, t, replay.horizon, scenario.scene)
-        replay.replayed = replay.ga.step_many(window.position(replay.future_times(t)))
+        replay.ga.results = replay.real_ga.step_many(window.position(replay.future_times(t)))
         besides.append(_median_ms(lambda t=t, q=q, w=window: replay.command(t, q, w), 5))
     law_ms = float(np.median(law_samples))
     besides_ms = float(np.median(besides))

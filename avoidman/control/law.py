@@ -53,19 +53,20 @@ def resolve_task(
     zero, so near a singularity the pseudo-inverse does not divide by them.
     """
     u, sigma, vt = np.linalg.svd(ee_jacobian, full_matrices=False)  # signs do not matter here
-    v = vt.T
     tolerance = rank_tolerance(sigma[0], ee_jacobian.shape, rtol)
-    keep = sigma > tolerance
-    inverse = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=keep)
-    task = v @ (inverse * (u.T @ task_velocity))
-    kept = v[:, keep]
-    null_part = null_velocity - kept @ (kept.T @ null_velocity)
-    return task, null_part, int(keep.sum())
+    rank = int(np.count_nonzero(sigma > tolerance))  # σ descending: the first `rank` count
+    kept = vt[:rank]
+    task = kept.T @ ((u[:, :rank].T @ task_velocity) / sigma[:rank])
+    null_part = null_velocity - kept.T @ (kept @ null_velocity)
+    return task, null_part, rank
 
 
 def shape_error(robot, target: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``q̃ − q``, the short way round for joints without limits (revolute, unbounded)."""
+    """``q̃ − q``, the short way round for joints without limits (revolute, unbounded).
+
+    ``target`` may be one configuration (n,) or several (..., n).
+    """
     difference = np.asarray(target, dtype=float) - q
     wrap = robot.chain.unbounded
-    difference[wrap] = (difference[wrap] + np.pi) % (2.0 * np.pi) - np.pi
+    difference[..., wrap] = (difference[..., wrap] + np.pi) % (2.0 * np.pi) - np.pi
     return difference

@@ -207,14 +207,12 @@ class MultiplePreview(Controller):
         targets = np.atleast_2d(window.position(times))
         results = self.ga.step_many(targets)
         offered = np.array([result.q if result.ok else q for result in results])
-        shapes = list(self.symmetries.nearest(offered, q))
-        target_shape = np.zeros_like(q)
-        for weight, shape in zip(self.weights, shapes, strict=True):
-            target_shape += weight * (q + shape_error(self.context.robot, shape, q))
-        velocity = self.kv_vector * shape_error(self.context.robot, target_shape, q)
+        shapes = self.symmetries.nearest(offered, q)
+        # Σ k_k q̃_k − q = Σ k_k (q̃_k − q) as Σ k_k = 1; each difference the short way round
+        velocity = self.kv_vector * (self.weights @ shape_error(self.context.robot, shapes, q))
         return Command(
             velocity,
-            future_shapes=shapes,
+            future_shapes=list(shapes),
             future_times=list(times),
             future_fitness=[float(r.fitness) for r in results],
         )

@@ -30,6 +30,7 @@ import numpy as np
 #: Joint rotation (rad) and configurations used to test a candidate symmetry.
 _PROBE_ANGLE = 0.7
 _PROBES = 6
+_TURN = 2.0 * np.pi
 
 
 @dataclass(frozen=True)
@@ -91,31 +92,50 @@ class ShapeSymmetries:
         """
         shape = np.asarray(shape, dtype=float)
         q = np.asarray(q, dtype=float)
-        span = (self.upper - self.lower)[self._wrapping]
-        if not self.flips and not self.free and not np.any(span > 2.0 * np.pi):
+        if self._only_copy:
             return shape.copy()  # a shape within its limits is its only copy
         shapes = np.atleast_2d(shape)
         sign, offset = self._copies
-        copies = sign * shapes[:, None, :] + offset  # (p, C, n)
-        wrap = self._wrapping
-        if wrap.size:
-            angles = copies[..., wrap]
-            angles += 2.0 * np.pi * np.round((q[wrap] - angles) / (2.0 * np.pi))
-            for turn in (-2.0 * np.pi, 2.0 * np.pi):  # back inside, or nearer q, by one turn
-                moved = angles + turn
-                better = (moved >= self.lower[wrap]) & (moved <= self.upper[wrap])
-                better &= (angles < self.lower[wrap]) | (angles > self.upper[wrap])
-                angles = np.where(better, moved, angles)
-            copies[..., wrap] = angles
-        free = list(self.free)
+        turn, low, high, lower, upper = self._bounds
+        copies = sign * shapes[:, None, :] + offset - q  # (p, C, n), relative to q
+        copies -= turn * np.round(copies / _TURN)  # the 2π-turn nearest q (wrapped joints)
+        copies += q
+        copies -= _TURN * (copies > high)  # one turn back inside the limits if needed
+        copies += _TURN * (copies < low)
+        free = self._free_index
         copies[..., free] = q[free]
-        inside = np.all((copies >= self.lower - 1e-12) & (copies <= self.upper + 1e-12), axis=-1)
-        distance = np.where(inside, np.linalg.norm(copies - q, axis=-1), np.inf)
-        best = np.argmin(distance, axis=1)
-        out = copies[np.arange(len(shapes)), best]
-        none = ~inside.any(axis=1)
+        outside = ((copies < lower) | (copies > upper)).any(axis=-1)
+        distance = np.square(copies - q).sum(axis=-1)
+        distance[outside] = np.inf
+        rows = np.arange(len(shapes))
+        out = copies[rows, np.argmin(distance, axis=1)]
+        none = outside.all(axis=1)
         out[none] = shapes[none]
         return out.reshape(shape.shape)
+
+    @cached_property
+    def _bounds(self) -> tuple[np.ndarray, ...]:
+        """(2π on wrapped joints else 0, their lower and upper limits else ∓inf, the limits
+        with a rounding margin)."""
+        wrapped = np.zeros(self.revolute.size, dtype=bool)
+        wrapped[self._wrapping] = True
+        return (
+            np.where(wrapped, _TURN, 0.0),
+            np.where(wrapped, self.lower, -np.inf),
+            np.where(wrapped, self.upper, np.inf),
+            self.lower - 1e-12,
+            self.upper + 1e-12,
+        )
+
+    @cached_property
+    def _free_index(self) -> np.ndarray:
+        return np.array(self.free, dtype=np.intp)
+
+    @cached_property
+    def _only_copy(self) -> bool:
+        """No flips, no free joints and no joint with more than a turn of range."""
+        span = (self.upper - self.lower)[self._wrapping]
+        return not self.flips and not self.free and not np.any(span > _TURN)
 
 
 def shape_symmetries(robot, seed: int = 0, atol: float = 1e-9) -> ShapeSymmetries:

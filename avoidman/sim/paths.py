@@ -14,6 +14,11 @@ import numpy as np
 _EXACT_INT = 2**53
 
 
+#: Up to this many times (a 1-D array), positions are computed one by one: cheaper than the
+#: array code for the few future times of a preview controller, and the same numbers.
+_FEW = 8
+
+
 def _scalar_time(t: object) -> float | None:
     """t as a float when it is a finite Python / numpy float or a small int, else ``None``.
 
@@ -119,6 +124,9 @@ class Path:
         if x is not None:
             return self._position_at(min(max(x, 0.0), self.duration))
         times = _times(t)
+        if times.ndim == 1 and times.size <= _FEW:  # a preview's few future times
+            end = self.duration
+            return np.array([self._position_at(min(max(x, 0.0), end)) for x in times.tolist()])
         flat = np.minimum(np.maximum(times.reshape(-1), 0.0), self.duration)
         return self._position(flat).reshape(*times.shape, self.dimension)
 
