@@ -22,7 +22,7 @@ ellipsoid of every link with rank ≥ 1 at its tip, t = 0, 4, …, 36 s; a rank-
 flat ellipse, rank 1 a segment) and ``observations.json``; and ``observations.json`` for the
 whole run. The observations are compared with the published ones, one ``[agrees]`` /
 ``[DIFFERS]`` line each: links 1, 2, 6, 7 have no avoidance ability; links 3–5 show peaks
-around 15–21 s (tested as a local peak of σ1 within 17–23 s, 5 % above both ends: the corner
+around 15–21 s (tested as a local peak of σ1 within the published 15–21 s, 5 % above both ends: the corner
 is the mirror image of the start, y → −y, so the best σ over all shapes is the same at t = 0
 and t = 20 s and only the run's passage past its nearly stretched shape can make a peak there)
 and grow as the EE comes nearer the base (σ1 against the EE's distance from the shoulder after
@@ -153,7 +153,7 @@ def observations(log, robot) -> dict:
                     # "peaks around the corner": the corner mirrors the start (y -> -y), so
                     # the geometry gives it nothing special; what a run can show there is a
                     # local peak of σ1 while the arm passes its nearly stretched shape
-                    "corner_peak": _local_peak(t, first, 17.0, 23.0),
+                    "corner_peak": _local_peak(t, first, 15.0, 21.0),
                     # "grows as the EE comes nearer the base": σ1 against the EE's distance
                     # from the shoulder over the second leg (t >= 20 s, the EE approaches)
                     "corr_sigma1_vs_ee_distance_after_20s": float(
@@ -193,7 +193,7 @@ def verdicts(obs: dict) -> list[str]:
         (none == [1, 2, 6, 7], f"links 1, 2, 6, 7 have no avoidance ability: none = {none}"),
         (
             len(middle) == 3 and all(p["is_peak"] for p in peaks),
-            "links 3-5 peak around the corner (local peak of σ1 within 17-23 s): "
+            "links 3-5 peak around the corner (local peak of σ1 within 15-21 s): "
             + ", ".join(
                 f"{p['value']:.1f} at {p['time_s']:.1f} s (ends {p['at_ends'][0]:.1f}/"
                 f"{p['at_ends'][1]:.1f})"
