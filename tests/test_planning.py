@@ -47,3 +47,34 @@ def test_generation_counts_must_be_positive():
         PathPlanning(generations=0)
     with pytest.raises(ValueError, match="at least 1"):
         PathPlanning(first_generations=0)
+
+
+def test_the_planar_plan_starts_where_the_arm_is_and_is_continuous():
+    from avoidman.optimize.maps import distribution_map
+
+    scenario = am.load_scenario("planar_steps")
+    robot = scenario.robot
+    path = Polyline([[0.1, 1.4], [0.85, 1.4]], 0.075)  # A -> B, 10 s
+    start = distribution_map(
+        robot,
+        path.position(0.0),
+        index="amsip",
+        scene=scenario.scene,
+        step_deg=3.0,
+        branch="best",
+        length_unit=scenario.index_unit,
+        progress=False,
+    ).peaks(4)
+    q0 = start[2].q  # a lower peak (S 8756 against 14250): the plan must start there all the same
+    assert start[2].value < 0.7 * start[0].value
+    context = ControlContext(robot, scenario.scene, scenario.index_kwargs, 1 / 30, 0, q0, path)
+    planner = PathPlanning()
+    plan = planner.make_plan(context)
+    np.testing.assert_array_equal(plan.shapes[0], q0)
+    limit = planner.max_joint_speed * planner.sample_period
+    for before, after in zip(plan.shapes[:-1], plan.shapes[1:], strict=True):
+        assert np.max(np.abs(shape_error(robot, after, before))) <= limit
+    np.testing.assert_allclose(
+        robot.task_position(plan.shapes), path.position(plan.times), atol=1e-9
+    )
+    assert np.all(plan.values > 0.0)

@@ -71,7 +71,10 @@ class PathPlanning(Controller):
     against 1107, within 0.1 % at 72 of 73 samples), the plan has one such jump (mean S 1088:
     continuity costs 2 %), and the run follows it: mean S 1037 / 857 / 1050, max tracking
     error 0.069 / 0.060 / 0.038 mm, no collision; with the servo on the nearest copy (above)
-    mean S 1058 / 1055 / 1058, max tracking error 0.023 / 0.024 / 0.036 mm, 8–9 s.
+    mean S 1058 / 1055 / 1058, max tracking error 0.023 / 0.024 / 0.036 mm, 8–9 s; with the plan
+    starting at the arm's own start shape (the first sample's only candidate; before, it
+    started on a wrist-flipped copy of a candidate within 0.007 rad of it) 1063 / 1055 / 1058
+    and 0.024 / 0.024 / 0.025 mm.
 
     Args:
         sample_period: Δt between planned shapes (s).
@@ -148,10 +151,17 @@ class PathPlanning(Controller):
 
     @staticmethod
     def _with_start(context, found):
-        """The arm's start shape first, valued as the best candidate (so the plan starts there)."""
+        """The first sample's candidates: the arm's start shape alone when it is known (valued
+        as the best candidate found, a constant of every plan), else ``found``.
+
+        The plan must start where the arm is: with the other candidates kept beside it, the
+        dynamic programme could start elsewhere — on the mirror twin of the start peak, tied at
+        the start, or on a better peak when the start is off its peak — and the servo would then
+        swing the arm there at t = 0, whatever ``max_joint_speed`` allows.
+        """
         if context.q0 is None:
             return found
-        return [(context.q0, found[0][1] if found else 0.0), *found]
+        return [(np.asarray(context.q0, dtype=float), max((v for _, v in found), default=0.0))]
 
     def _planar_candidates(self, context, target):
         from ..optimize.maps import distribution_map
