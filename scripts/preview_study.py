@@ -39,7 +39,7 @@ is seeded by its instance as before and the results are gathered in instance and
 order, not in the order the runs finish, so the table and ``study.json`` (apart from the
 measured wall times) are the same for every ``--jobs``; ``--jobs 1`` runs in one such worker.
 Measured on the 2-core machine: 1.5 to 4 s per 50 s run, 4 runs per instance, so N = 100
-takes 12 minutes on 2 processes (727 s wall, 1315 s of runs) and ``--n 30`` about 4 minutes;
+takes 12 minutes on 2 processes (727 s wall, 1315 s of runs; ``--n 10``: 73 s);
 there is no cheaper faithful setting
 (same paths, same rate, full runs, so that mean S covers the whole run). Writes ``study.json``
 (every instance's parameters and every run's numbers, and the table) to DIR (default
