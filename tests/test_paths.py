@@ -261,3 +261,26 @@ def test_a_subclass_overriding_the_array_method_is_used_for_single_floats_too():
     path = Shifted([[0.0, 0.0], [1.0, 0.0]], 1.0)
     np.testing.assert_array_equal(path.position(0.5), [1.5, 1.0])
     np.testing.assert_array_equal(path.position(0.5), path.position([0.5])[0])
+
+
+def test_a_few_times_give_the_numbers_of_the_array_code():
+    path = Polyline([[0.1, 1.4], [0.85, 1.4], [0.85, 2.15], [1.6, 2.15]], speed=0.075)
+    times = np.linspace(-1.0, path.duration + 1.0, 41)
+    many = path.position(times)
+    for picked in ([3, 17, 30], [0, 40], [12]):
+        np.testing.assert_array_equal(path.position(times[picked]), many[picked])
+
+
+def test_a_function_path_is_called_once_for_a_few_times():
+    calls = []
+
+    def line(t):
+        calls.append(np.size(t))
+        return np.stack([t, 2.0 * t], axis=-1)
+
+    path = FunctionPath(line, None, duration=2.0)
+    calls.clear()
+    np.testing.assert_allclose(
+        path.position(np.array([0.5, 1.0, 1.5])), [[0.5, 1], [1, 2], [1.5, 3]]
+    )
+    assert calls == [3]

@@ -44,7 +44,8 @@ class PathPlanning(Controller):
     between samples stays on one copy), and the servo aims at the copy nearest the arm (the
     PA10's W2, which moves no tip, is then not chased). Measuring the DP's jumps between
     nearest copies as well was tried and left out: on ``pa10_corner`` it made the plan's S
-    higher and the run's lower and less even (mean S 1053 / 962 / 594 for seeds 0 / 1 / 2). On line it steers the shape towards the plan interpolated a little ahead:
+    higher and the run's lower and less even (mean S 1053 / 962 / 594 for seeds 0 / 1 / 2).
+    On line it steers the shape towards the plan interpolated a little ahead:
     ``v = K_v (q_plan(t + lead) − q)``. It is the reference, not a real-time method.
 
     **GA candidates** (arms without a planar map, e.g. the PA10): one :class:`OneStepGA` with

@@ -14,8 +14,10 @@ import numpy as np
 _EXACT_INT = 2**53
 
 
-#: Up to this many times (a 1-D array), positions are computed one by one: cheaper than the
-#: array code for the few future times of a preview controller, and the same numbers.
+#: Up to this many times (a 1-D array), positions are computed one by one when the path has
+#: a scalar method of its own: cheaper than the array code for the few future times of a
+#: preview controller, and the same numbers. (A path without one, e.g. ``FunctionPath``, keeps
+#: the single array call.)
 _FEW = 8
 
 
@@ -98,6 +100,7 @@ class Path:
 
     dimension: int
     duration: float
+    _few_one_by_one = False  # set per subclass below
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
@@ -107,6 +110,8 @@ class Path:
         ):
             if array_method in cls.__dict__ and scalar_method not in cls.__dict__:
                 setattr(cls, scalar_method, getattr(Path, scalar_method))
+        # a few times one by one pay only with a scalar method of the class's own
+        cls._few_one_by_one = cls._position_at is not Path._position_at
 
     def position(self, t: object) -> np.ndarray:
         r"""Desired EE position :math:`r_d(t)`, vectorized over t.
@@ -124,7 +129,7 @@ class Path:
         if x is not None:
             return self._position_at(min(max(x, 0.0), self.duration))
         times = _times(t)
-        if times.ndim == 1 and times.size <= _FEW:  # a preview's few future times
+        if times.ndim == 1 and times.size <= _FEW and self._few_one_by_one:  # a preview's few
             end = self.duration
             return np.array([self._position_at(min(max(x, 0.0), end)) for x in times.tolist()])
         flat = np.minimum(np.maximum(times.reshape(-1), 0.0), self.duration)
