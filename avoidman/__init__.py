@@ -1,16 +1,19 @@
 """avoidman: avoidance manipulability of redundant robot arms, on Pinocchio."""
 
+from . import errors
 from .analysis import AvoidanceAnalysis, SingularityWarning, analyze, plural
+from .errors import AvoidmanError, ScenarioError
 from .indices import amsi, amsip, link_measures, manipulability, potential, singular_value_sum
 from .kinematics import Robot, available_robots, load_robot
 from .nullspace import Ellipsoid
 from .optimize import OneStepGA, Parametrization, distribution_map
-from .scenario import Scenario, ScenarioError, available_scenarios, load_scenario
+from .scenario import Scenario, available_scenarios, load_scenario
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AvoidanceAnalysis",
+    "AvoidmanError",
     "Ellipsoid",
     "OneStepGA",
     "Parametrization",
@@ -25,6 +28,7 @@ __all__ = [
     "available_robots",
     "available_scenarios",
     "distribution_map",
+    "errors",
     "link_measures",
     "load_robot",
     "load_scenario",

@@ -31,7 +31,7 @@ class AvoidanceAnalysis:
         singular_values: (n, m), descending, zeros past the rank (the ellipsoid semi-axes).
         axes: (n, m, m) left singular vectors, proper rotations (ellipsoid directions).
         kind: (n,) ``"complete"`` | ``"partial"`` | ``"none"``.
-        volume: (n,) V_i = c_r σ_1 ⋯ σ_r (DESIGN §4).
+        volume: (n,) V_i = c_r σ_1 ⋯ σ_r (docs/theory.md §4).
         tips: (n + 1, 3) base point and link tips.
         jacobians: (n, m, n) J_1 .. J_n.
         tolerance: () the rank tolerance used.

@@ -84,6 +84,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ScenarioError
 from .kinematics import Robot, load_robot
 from .kinematics.tasks import TASK_ROWS
 from .scene import Box, Mesh, Polygon, PotentialShells, Scene, Sphere
@@ -128,36 +129,6 @@ _CONTROLLER = (
     "population",
     "seed",
 )
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be read, is malformed or is inconsistent.
-
-    The message reads ``scenario file <file>: <key>: <problem>``.
-
-    Attributes:
-        file: The file (``None`` for an unknown bundled name).
-        key: The dotted key, e.g. ``"objects[0].vertices"`` (``None`` for a TOML syntax error).
-        problem: What is wrong.
-        line: The line of a TOML syntax error, else ``None``.
-    """
-
-    def __init__(
-        self, problem: str, *, file: str | None = None, key: str | None = None, line=None
-    ) -> None:
-        self.file = file
-        self.key = key
-        self.problem = problem
-        self.line = line
-        parts = []
-        if file is not None:
-            parts.append(f"scenario file {file}")
-        if line is not None:
-            parts.append(f"line {line}")
-        if key is not None:
-            parts.append(f"key {key!r}")
-        parts.append(problem)
-        super().__init__(": ".join(parts))
 
 
 @dataclass(frozen=True, eq=False)

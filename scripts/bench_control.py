@@ -1,4 +1,4 @@
-"""Benchmark of the control period (issue 5): controller alone and a full multiple-preview period.
+"""Benchmark of the control period: controller alone and a full multiple-preview period.
 
     python scripts/bench_control.py [--periods 300] [--repeat 200] [--no-runs] [--profile]
 

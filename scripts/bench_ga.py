@@ -2,7 +2,7 @@
 
     python scripts/bench_ga.py [--runs 2000] [--loop-runs 200]
 
-Two problems, as in issue 4:
+Two problems, as in the GA experiments:
 
 - planar 4-link arm (links 100 cm), fitness ¹E in cm, EE at (100, 100) cm, closed-form IK
   (target ≤ 0.5 ms per generation);

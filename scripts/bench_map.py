@@ -2,7 +2,7 @@
 
     python scripts/bench_map.py [--repeat 5] [--loop-sample 1500] [--out DIR]
 
-Workload (issue 3): the planar 4-link arm (links 100 cm), EE at (85, 215) cm beside the
+Workload: the planar 4-link arm (links 100 cm), EE at (85, 215) cm beside the
 planar_steps object, one elbow branch, ¹S = ¹E + U with ten points per link, values in cm.
 
 - avoidman: ``distribution_map(..., index="amsip", branch="+")``, median of ``--repeat`` runs.

@@ -1,4 +1,4 @@
-"""Convergence of the 1-step GA on the planar 4-link arm, EE fixed at (100, 100) cm (issue 4).
+"""Convergence of the 1-step GA on the planar 4-link arm, EE fixed at (100, 100) cm.
 
     python scripts/ga_convergence.py [--seeds 100] [--generations 200] [--out DIR]
 

@@ -1,4 +1,4 @@
-"""The 1-step GA following a moving EE target on the planar 4-link arm (issue 4).
+"""The 1-step GA following a moving EE target on the planar 4-link arm.
 
     python scripts/ga_tracking.py [--seeds 10] [--map-every 15] [--out DIR]
 

@@ -11,7 +11,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from avoidman.kinematics.planar_urdf import write_planar_urdf  # noqa: E402
 
-#: name -> link lengths in metres (DESIGN.md §7: 4 × 100 cm; 7 × 0.2 m).
+#: name -> link lengths in metres (docs/theory.md §7: 4 × 100 cm; 7 × 0.2 m).
 BUNDLED_PLANAR = {
     "planar4": [1.0] * 4,
     "planar7": [0.2] * 7,

@@ -2,7 +2,7 @@
 
     python scripts/map_amsi_vs_amsip.py [--out DIR] [--step DEG]
 
-DESIGN §7, second experiment: the planar 4-link arm (links 100 cm) holds its EE at
+docs/theory.md §7, second experiment: the planar 4-link arm (links 100 cm) holds its EE at
 C = (85, 215) cm, the top-left corner of the step of the ``planar_steps`` object. The AMSI map ¹E
 ignores the object, so its best shape collides with it (or nearly); the AMSIP map
 ¹S = ¹E + U penalises the shells around the object, so its best shape keeps clear, at a small

@@ -1,4 +1,4 @@
-"""The E′ map against the E map of the planar 4-link arm, EE fixed at (100, 100) cm (DESIGN §7).
+"""The E′ map against the E map of the planar 4-link arm, EE fixed at (100, 100) cm (docs/theory.md §7).
 
     python scripts/map_amsi_vs_svsum.py [--out DIR] [--step DEG]
 

@@ -1,4 +1,4 @@
-"""The PA10 experiment (DESIGN §7, issue 5 item 6) on the ``pa10_corner`` scenario.
+"""The PA10 experiment (docs/theory.md §7) on the ``pa10_corner`` scenario.
 
     python scripts/pa10_tracking.py [--out DIR] [--controllers multiple ...] [--variant bundled]
 

@@ -1,4 +1,4 @@
-"""The planar tracking experiment (DESIGN §7, issue 5 item 4) on the ``planar_steps`` scenario.
+"""The planar tracking experiment (docs/theory.md §7) on the ``planar_steps`` scenario.
 
     python scripts/planar_tracking.py [--out DIR] [--seed N] [--repeat K]
 
@@ -25,7 +25,7 @@ Writes to DIR (default ``out/planar_tracking/``):
 start-shape seeds) and reports how many of those runs collide and when — the check that the
 outcome is not one lucky seed.
 
-Published outcome (DESIGN §7): four S peaks at the start; one becomes infeasible (S < 0) from
+Published outcome (docs/theory.md §7): four S peaks at the start; one becomes infeasible (S < 0) from
 about 15 s; single preview collides near 30 s; multiple preview tracks the whole path without a
 collision; path planning stays on the highest peak.
 
@@ -191,7 +191,7 @@ def feasible_region(grid: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
     A continuous motion of the shape with the EE on the target is a curve on the (q1, q2) map,
     and S of the shape is at most the map's value there (its better elbow branch), so a shape
     in this region cannot reach a cell outside it without passing through S ≤ 0 (too close to
-    the object, or colliding: DESIGN §4). Empty if ``cell`` itself has S ≤ 0.
+    the object, or colliding: docs/theory.md §4). Empty if ``cell`` itself has S ≤ 0.
     """
     feasible = grid > 0.0
     seen = np.zeros_like(feasible)

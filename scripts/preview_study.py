@@ -1,4 +1,4 @@
-"""Randomized study of the preview controllers on N seeded random recess objects (issue 5, item 5).
+"""Randomized study of the preview controllers on N seeded random recess objects.
 
     python scripts/preview_study.py [--n 100] [--seed 0] [--jobs 2] [--out DIR]
 

@@ -119,7 +119,7 @@ def test_plural_link_served_has_rank_zero_and_projectors_nest(n, seed, data):
         previous, current = stages[k - 1].projector, stages[k].projector
         np.testing.assert_allclose(current @ current, current, atol=1e-9)
         np.testing.assert_allclose(previous @ current, current, atol=1e-9)
-    # the second matrix of DESIGN §3, written out: ²M_j = J_j L_n (I − ¹M_i⁺ ¹M_i)
+    # the second matrix of docs/theory.md §3, written out: ²M_j = J_j L_n (I − ¹M_i⁺ ¹M_i)
     first = stages[0].matrices[:, order[0] - 1]
     second = (
         jac

@@ -1,4 +1,4 @@
-"""The theorem of DESIGN §3 over thousands of random planar configurations."""
+"""The theorem of docs/theory.md §3 over thousands of random planar configurations."""
 
 import numpy as np
 from hypothesis import given, settings

@@ -1,4 +1,4 @@
-"""Benchmarks of avoidman against the tools a robotics user would otherwise use (issue 7)."""
+"""Benchmarks of avoidman against the tools a robotics user would otherwise use."""
 
 from .core import Record, Settings, Target, Timing, format_table
 from .machine import machine_info

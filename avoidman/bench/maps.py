@@ -11,7 +11,7 @@ from ..scenario import load_scenario
 from .baselines import loop_map_cells, numpy_map
 from .core import Record, Settings, Timing, interleaved
 
-#: The EE point of the published AMSIP map (DESIGN §7), metres.
+#: The EE point of the published AMSIP map (docs/theory.md §7), metres.
 TARGET = np.array([0.85, 2.15])
 
 

@@ -1,4 +1,4 @@
-"""The configuration control law: EE tracking plus a null-space velocity (DESIGN §6)."""
+"""The configuration control law: EE tracking plus a null-space velocity (docs/theory.md §6)."""
 
 from __future__ import annotations
 

@@ -27,7 +27,7 @@ class Plan:
 
 
 class PathPlanning(Controller):
-    """Off-line global baseline (DESIGN §6): it knows the whole path and object in advance.
+    """Off-line global baseline (docs/theory.md §6): it knows the whole path and object in advance.
 
     At sample times ``t_j`` (every ``sample_period`` seconds) it collects candidate shapes with
     the EE on r_d(t_j) — the peaks of the planar S map, or for other arms the best individuals of

@@ -1,4 +1,4 @@
-"""Controllers: no preview, single preview and multiple preview on the 1-step GA (DESIGN §6)."""
+"""Controllers: no preview, single preview and multiple preview on the 1-step GA (docs/theory.md §6)."""
 
 from __future__ import annotations
 
@@ -103,7 +103,7 @@ class NoPreview(Controller):
 
 
 class MultiplePreview(Controller):
-    """Multiple preview control: p future optimal shapes, weighted (DESIGN §6).
+    """Multiple preview control: p future optimal shapes, weighted (docs/theory.md §6).
 
     .. math::
 
@@ -122,7 +122,7 @@ class MultiplePreview(Controller):
     joints.
 
     **GA settings of the controller.** The populations must *track* their optimum from period
-    to period (DESIGN §5): the law above is a local servo on q̃ − q, with no collision check
+    to period (docs/theory.md §5): the law above is a local servo on q̃ − q, with no collision check
     between q and q̃, and the weighted sum is a meaningful shape only when the p shapes lie on
     the same peak of the S map. So the controller runs the GA as a local tracker, whatever the
     GA's own (global-search) defaults: mutation steps of at most ``mutation_scale`` = 0.2 rad
@@ -219,7 +219,7 @@ class MultiplePreview(Controller):
 
 
 class SinglePreview(MultiplePreview):
-    """Single preview control: one future optimal shape at t* = t + t̃ (DESIGN §6).
+    """Single preview control: one future optimal shape at t* = t + t̃ (docs/theory.md §6).
 
     .. math::
 

@@ -1,4 +1,4 @@
-"""AMSI: the avoidance manipulability shape index ¹E = Σ a_i V_i (DESIGN §4)."""
+"""AMSI: the avoidance manipulability shape index ¹E = Σ a_i V_i (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ def amsi(
     target_tolerance: float = DEFAULT_TARGET_TOLERANCE,
     rtol: float = ns.DEFAULT_RTOL,
 ):
-    """Avoidance manipulability shape index (AMSI) of a configuration or a batch (DESIGN §4).
+    """Avoidance manipulability shape index (AMSI) of a configuration or a batch (docs/theory.md §4).
 
     .. math::
 

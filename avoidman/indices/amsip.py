@@ -1,4 +1,4 @@
-"""AMSIP: AMSI with the potential penalty of the working objects, ¹S = k_e ¹E + k_u U (DESIGN §4)."""
+"""AMSIP: AMSI with the potential penalty of the working objects, ¹S = k_e ¹E + k_u U (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -84,7 +84,7 @@ def amsip(
     target_tolerance: float = DEFAULT_TARGET_TOLERANCE,
     rtol: float = ns.DEFAULT_RTOL,
 ):
-    """Avoidance manipulability shape index with potential (AMSIP), DESIGN §4.
+    """Avoidance manipulability shape index with potential (AMSIP), docs/theory.md §4.
 
     .. math::
 

@@ -1,4 +1,4 @@
-"""Classical manipulability w_i = √det(J_i J_iᵀ) of every link tip and its ellipsoid (DESIGN §4)."""
+"""Classical manipulability w_i = √det(J_i J_iᵀ) of every link tip and its ellipsoid (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def manipulability(robot, q, length_unit: float = 1.0):
 
         w_i = \\sqrt{\\det\\left(J_i J_i^\\top\\right)} = \\prod_{j=1}^{m} \\sigma_j(J_i)
 
-    (DESIGN §4; computed from the singular values, so a rank-deficient J_i gives w_i = 0 to
+    (docs/theory.md §4; computed from the singular values, so a rank-deficient J_i gives w_i = 0 to
     rounding). In ``length_unit``, w_i scales by (1/ℓ)^m.
 
     Args:
@@ -96,7 +96,7 @@ def manipulability_ellipsoids(
         \\{\\, v : v^\\top (J_i J_i^\\top)^+ v \\le 1,\\ v \\in R(J_i) \\,\\}
 
     with semi-axes σ_j(J_i) along the left singular vectors (compare the avoidance ellipsoids of
-    ¹M_i = J_i L_n, DESIGN §3).
+    ¹M_i = J_i L_n, docs/theory.md §3).
 
     Args:
         robot: a loaded :class:`~avoidman.kinematics.Robot`.

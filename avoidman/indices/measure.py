@@ -1,4 +1,4 @@
-"""Per-link ellipsoid measures V_i of the first avoidance matrices (DESIGN §4)."""
+"""Per-link ellipsoid measures V_i of the first avoidance matrices (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def avoidance_singular_values(
         {}^1M_i = J_i (I_n - J_n^+ J_n),\\qquad
         \\sigma_{ij} \\leftarrow 0 \\text{ where } \\sigma_{ij} \\le \\tau
 
-    (DESIGN §3; τ from :func:`avoidman.nullspace.rank_tolerance`, the rule every rank in
+    (docs/theory.md §3; τ from :func:`avoidman.nullspace.rank_tolerance`, the rule every rank in
     avoidman uses). Trusted inputs: this is the array layer the indices and maps share.
 
     Args:
@@ -65,7 +65,7 @@ def link_measures_from_jacobians(
         V_i = c_r\\, \\sigma_{i1} \\cdots \\sigma_{ir},\\qquad r = \\operatorname{rank} {}^1M_i,
         \\qquad c_r = \\frac{\\pi^{r/2}}{\\Gamma(r/2 + 1)}
 
-    (DESIGN §4): a complete planar ellipse counts by its area π σ_1 σ_2, a segment by its length
+    (docs/theory.md §4): a complete planar ellipse counts by its area π σ_1 σ_2, a segment by its length
     2σ_1, a 3-D ellipsoid by its volume; V_i = 0 at rank 0. ``strict=True`` gives
     ``V_i = c_m ∏_{j≤m} σ_ij``, zero whenever r < m.
 
@@ -94,7 +94,7 @@ def link_measures(
     strict: bool = False,
     rtol: float = ns.DEFAULT_RTOL,
 ) -> np.ndarray:
-    """Ellipsoid measures V_i of every link at q (DESIGN §4).
+    """Ellipsoid measures V_i of every link at q (docs/theory.md §4).
 
     .. math::
 

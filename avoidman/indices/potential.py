@@ -1,4 +1,4 @@
-"""The potential U of an arm shape near the working objects (DESIGN §4)."""
+"""The potential U of an arm shape near the working objects (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def potential(robot, q, scene):
         a(s) = \\begin{cases} v_k & s \\in u_k \\\\ 0 & \\text{otherwise} \\end{cases},
         \\qquad v_0 < v_1 < \\dots < v_K < 0
 
-    (DESIGN §4) over the points s_ij spread evenly along every link, joints included
+    (docs/theory.md §4) over the points s_ij spread evenly along every link, joints included
     (``scene.points_per_link`` per link). U = 0 far from every object; a point in u_0 (inside an
     object) is a collision and adds v_0.
 

@@ -1,4 +1,4 @@
-"""The singular-value sum ¹E′ = Σ_i Σ_j σ_ij, AMSI's easier but slenderness-blind rival (DESIGN §4)."""
+"""The singular-value sum ¹E′ = Σ_i Σ_j σ_ij, AMSI's easier but slenderness-blind rival (docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ def singular_value_sum(
     target_tolerance: float = DEFAULT_TARGET_TOLERANCE,
     rtol: float = ns.DEFAULT_RTOL,
 ):
-    """Singular-value sum of the first avoidance matrices (DESIGN §4).
+    """Singular-value sum of the first avoidance matrices (docs/theory.md §4).
 
     .. math::
 

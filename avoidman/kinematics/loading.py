@@ -71,7 +71,7 @@ def load_robot(
     base_yaw_deg: float = 0.0,
     base_position: Sequence[float] = (0.0, 0.0, 0.0),
 ) -> Robot:
-    """Load a robot into Pinocchio as an avoidman :class:`Robot` (DESIGN §9).
+    """Load a robot into Pinocchio as an avoidman :class:`Robot` (docs/theory.md §9).
 
     Args:
         name: a bundled name (``"pa10"``, ``"planar4"``, ``"planar7"``), ``"planar"`` (with

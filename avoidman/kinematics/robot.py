@@ -11,7 +11,7 @@ from .tasks import task_rows
 
 
 class Robot:
-    """A fixed-base serial arm, its link tips and its end-effector task (DESIGN §2).
+    """A fixed-base serial arm, its link tips and its end-effector task (docs/theory.md §2).
 
     Link i is the body moved by joint i; its tip is where link i + 1 starts (by default the
     origin of joint i + 1) and the tip of link n is the end-effector point. The Jacobian of the tip

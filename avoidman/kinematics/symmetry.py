@@ -15,7 +15,7 @@ has such copies when
 :func:`shape_symmetries` finds the first two kinds numerically (tips compared over random
 configurations, so no assumption about the URDF's frames); :meth:`ShapeSymmetries.nearest`
 maps a shape to its copy nearest a given configuration. A servo on ``q̃ − q`` (the preview
-controllers, DESIGN §6) needs that copy: the GA may offer any of them with the same fitness,
+controllers, docs/theory.md §6) needs that copy: the GA may offer any of them with the same fitness,
 and a weighted sum of two copies is a joint vector that is neither.
 """
 

@@ -15,7 +15,7 @@ TASK_ROWS: dict[str, tuple[int, ...]] = {
 
 
 def task_rows(task: str) -> np.ndarray:
-    """Row indices of the selector U for ``task`` (DESIGN §2).
+    """Row indices of the selector U for ``task`` (docs/theory.md §2).
 
     Args:
         task: one of ``"xy"``, ``"xyz"``, ``"xy+rz"``, ``"xyz+rpy"``, ``"full"``.

@@ -1,4 +1,4 @@
-"""Non-singular configuration assumptions and the ranks the theorem predicts (DESIGN §3)."""
+"""Non-singular configuration assumptions and the ranks the theorem predicts (docs/theory.md §3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Avoidance matrices: first (¹M_i = J_i L_n) and plural, prioritised ones (DESIGN §3)."""
+"""Avoidance matrices: first (¹M_i = J_i L_n) and plural, prioritised ones (docs/theory.md §3)."""
 
 from __future__ import annotations
 

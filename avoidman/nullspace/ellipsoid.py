@@ -1,4 +1,4 @@
-"""Avoidance manipulability ellipsoids: semi-axes, directions, kind and measure (DESIGN §3, §4)."""
+"""Avoidance manipulability ellipsoids: semi-axes, directions, kind and measure (docs/theory.md §3, §4)."""
 
 from __future__ import annotations
 
@@ -95,7 +95,7 @@ def avoidance_ellipsoids(matrices: np.ndarray, tolerance: np.ndarray):
 def ellipsoid_measure(
     singular_values: np.ndarray, rank: np.ndarray, strict: bool = False
 ) -> np.ndarray:
-    """Measure V_i of each ellipsoid (DESIGN §4).
+    """Measure V_i of each ellipsoid (docs/theory.md §4).
 
     .. math::
 

@@ -46,7 +46,7 @@ def complement_projector(matrices: np.ndarray, tolerance: np.ndarray) -> np.ndar
 
 
 def null_space_projector(ee_jacobian: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
-    """Null-space projector of the end-effector task (DESIGN §3).
+    """Null-space projector of the end-effector task (docs/theory.md §3).
 
     .. math::
 

@@ -1,4 +1,4 @@
-"""Realizing the EE task and prioritised link tasks, with a per-task verdict (DESIGN §3)."""
+"""Realizing the EE task and prioritised link tasks, with a per-task verdict (docs/theory.md §3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The stopping test: can a link tip stay still whatever the end-effector does? (DESIGN §3)."""
+"""The stopping test: can a link tip stay still whatever the end-effector does? (docs/theory.md §3)."""
 
 from __future__ import annotations
 

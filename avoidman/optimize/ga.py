@@ -64,7 +64,7 @@ class _Slot:
 
 
 class OneStepGA:
-    """A genetic algorithm that runs one generation per control period (DESIGN §5).
+    """A genetic algorithm that runs one generation per control period (docs/theory.md §5).
 
     Every :meth:`step` evaluates the whole population at the period's target (one batched decode
     and one batched fitness call), reports its best individual, and breeds the next population:
@@ -92,7 +92,7 @@ class OneStepGA:
     **Unfit individuals** (IK failed — the target is unreachable for those genes — or a
     non-finite fitness) get the fitness ``min(0, f_min) − unfit_margin``, f_min being the lowest
     feasible fitness of the generation. The default margin is 0 for ``"amsi"`` (unfit means E = 0,
-    DESIGN §4) and 1 otherwise (AMSIP and callables may be negative: unfit ranks below every
+    docs/theory.md §4) and 1 otherwise (AMSIP and callables may be negative: unfit ranks below every
     feasible shape).
 
     **Reproducibility**: population slot k draws from ``numpy.random.default_rng(seed + k)``, so

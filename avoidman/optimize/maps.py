@@ -61,7 +61,7 @@ class Peak:
 
 @dataclass
 class DistributionMap:
-    """An index evaluated on a grid over two free joints, the EE held on one target (DESIGN §5).
+    """An index evaluated on a grid over two free joints, the EE held on one target (docs/theory.md §5).
 
     Attributes:
         robot: the planar robot.
@@ -381,7 +381,7 @@ def distribution_map(
     """An index over a grid of two free joints of a planar arm with the EE on ``target``.
 
     For every cell the free joints are set, the last two joints are solved in closed form so
-    that the EE sits on the target, and the index is evaluated (DESIGN §5):
+    that the EE sits on the target, and the index is evaluated (docs/theory.md §5):
 
     .. math::
 

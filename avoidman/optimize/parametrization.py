@@ -24,7 +24,7 @@ class Parametrization:
 
         q = \\Phi(g, r_d):\\quad q_F = g,\\quad q_K \\ \\text{such that}\\ r(q) = r_d
 
-    (DESIGN §5). Two solvers, chosen at construction:
+    (docs/theory.md §5). Two solvers, chosen at construction:
 
     - ``"closed_form"``: planar arms (every joint about world z, links along x at q = 0) with the
       task ``"xy"`` and the last two joints as IK joints — the closed-form two-link IK of

@@ -10,7 +10,7 @@ from avoidman.scene._validate import as_points
 
 
 def points_along_links(tips: object, per_link: int = 10) -> np.ndarray:
-    r"""Points spread evenly along each link segment, both joints included (DESIGN §4).
+    r"""Points spread evenly along each link segment, both joints included (docs/theory.md §4).
 
     With :math:`r_0` the base point and :math:`r_i` the tip of link i, link i is the segment
     from :math:`r_{i-1}` to :math:`r_i`, and its points are

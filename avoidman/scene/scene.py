@@ -54,7 +54,7 @@ class Collision:
 
 
 class Scene:
-    r"""Working objects around an arm and the potential of the arm's shape (DESIGN §4).
+    r"""Working objects around an arm and the potential of the arm's shape (docs/theory.md §4).
 
     The signed distance of a point to the scene is the minimum over its objects,
     :math:`d(x) = \min_o d_o(x)`. For an arm shape with sample points :math:`s_{ij}`

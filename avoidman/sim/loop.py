@@ -69,7 +69,7 @@ def simulate(
     scenario_name: str = "custom",
     window_factory=PreviewWindow,
 ) -> SimulationLog:
-    """Run a controller along an EE path at a fixed control period (DESIGN §6).
+    """Run a controller along an EE path at a fixed control period (docs/theory.md §6).
 
     Every period: read r_d(t), ṙ_d(t) (through the controller's camera window), ask the
     controller for its null-space velocity v (one GA generation per period for the preview

@@ -319,7 +319,7 @@ class Polyline(Path):
 
 
 class PA10Path(Polyline):
-    r"""The published PA10 end-effector path (DESIGN §7), 36 s at 0.05 m/s.
+    r"""The published PA10 end-effector path (docs/theory.md §7), 36 s at 0.05 m/s.
 
     .. math::
 

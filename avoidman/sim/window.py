@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-
-class OutsideWindowError(ValueError):
-    """A controller asked for the desired path beyond its preview horizon."""
+from ..errors import OutsideWindowError
 
 
 class PreviewWindow:
-    """The part of the desired EE path a camera moving with the EE sees at time t (DESIGN §6).
+    """The part of the desired EE path a camera moving with the EE sees at time t (docs/theory.md §6).
 
     The controller may read r_d(t*) and ṙ_d(t*) only for ``t ≤ t* ≤ t + horizon``; anything else
     raises :class:`OutsideWindowError`. The working object is static, so the scene the camera

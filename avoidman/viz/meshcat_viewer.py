@@ -1,4 +1,4 @@
-"""Live meshcat view of a robot, its avoidance ellipsoids, its scene and its path (issue 6)."""
+"""Live meshcat view of a robot, its avoidance ellipsoids, its scene and its path."""
 
 from __future__ import annotations
 

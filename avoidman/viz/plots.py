@@ -71,7 +71,7 @@ def draw_planar_arm(
     """Draw a planar arm in the xy-plane with the avoidance ellipse of every link at its tip.
 
     The ellipse of link i is ``{tip_i + s · U diag(σ) u : ‖u‖ ≤ 1}`` with s = ``ellipse_scale``,
-    σ and U the semi-axes and directions of ¹M_i (DESIGN §3). Semi-axes are velocities (per
+    σ and U the semi-axes and directions of ¹M_i (docs/theory.md §3). Semi-axes are velocities (per
     radian), so the scale only decides how large they look; it is the same for every link, so
     links compare.
 
