@@ -42,7 +42,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import avoidman as am
-from avoidman.cli.simulate import controller_hints, make_controller
+from avoidman.cli.simulate import controller_hints
+from avoidman.control import make_controller
 from avoidman.scenario import load_scenario
 from avoidman.scene import Box, Scene
 from avoidman.sim.loop import simulate

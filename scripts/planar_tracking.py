@@ -48,7 +48,8 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from avoidman.cli.simulate import controller_hints, make_controller
+from avoidman.cli.simulate import controller_hints
+from avoidman.control import make_controller
 from avoidman.optimize.maps import distribution_map
 from avoidman.scenario import load_scenario
 from avoidman.sim.loop import initial_configuration, simulate

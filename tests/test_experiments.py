@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from avoidman.cli.simulate import controller_hints, make_controller
+from avoidman.cli.simulate import controller_hints
+from avoidman.control import make_controller
 from avoidman.scenario import load_scenario
 from avoidman.scene import Polygon
 from avoidman.sim.loop import simulate

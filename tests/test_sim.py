@@ -96,7 +96,7 @@ def test_joint_limits_hold_and_saturation_is_logged():
     class Violent(NoPreview):
         name = "violent"
 
-        def command(self, t, q, window):  # drives S3 hard against its limit
+        def command(self, t, q, window, state=None):  # drives S3 hard against its limit
             from avoidman.control import Command
 
             return Command(np.array([0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0]))

@@ -40,9 +40,9 @@ class TimedController(Controller):
         super().reset(context)
         self.inner.reset(context)
 
-    def command(self, t, q, window):
+    def command(self, t, q, window, state=None):
         start = time.perf_counter()
-        command = self.inner.command(t, q, window)
+        command = self.inner.command(t, q, window, state)
         self.times.append(time.perf_counter() - start)
         return command
 

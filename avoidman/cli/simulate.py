@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-CONTROLLERS = ("none", "single", "multiple", "planning")
+from ..control.registry import make_controller  # the registry's; re-exported for callers
 
 
 def register(subparsers) -> None:
@@ -15,7 +15,9 @@ def register(subparsers) -> None:
         "simulate", help="run a controller on a scenario (log, summary and figures)"
     )
     parser.add_argument("scenario", help="bundled scenario name or a .toml file")
-    parser.add_argument("--controller", choices=CONTROLLERS, default="multiple")
+    from ..control import controller_names
+
+    parser.add_argument("--controller", choices=controller_names(), default="multiple")
     viewer = parser.add_mutually_exclusive_group()
     viewer.add_argument("--viewer", dest="viewer", action="store_true", help="live meshcat view")
     viewer.add_argument("--no-viewer", dest="viewer", action="store_false", help="(default)")
@@ -29,27 +31,6 @@ def register(subparsers) -> None:
     parser.add_argument("--stop-on-collision", action="store_true")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
-
-
-def make_controller(name: str, hints=None):
-    """A controller by name, with the scenario's ``[controller]`` hints where they apply."""
-    from ..control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
-
-    hints = dict(hints or {})
-    extra = {key: hints[key] for key in ("kv", "population") if key in hints}
-    if name == "none":
-        return NoPreview()
-    if name == "single":
-        return SinglePreview(horizon=hints.get("single_horizon", 10.0), **extra)
-    if name == "multiple":
-        return MultiplePreview(
-            horizon=hints.get("multiple_horizon", 5.0),
-            weights=hints.get("weights", (0.3, 0.65, 0.05)),
-            **extra,
-        )
-    if name == "planning":
-        return PathPlanning()
-    raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
 
 
 def controller_hints(scenario) -> dict:

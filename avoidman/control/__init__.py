@@ -1,18 +1,32 @@
 """Controllers of the arm's shape: no preview, single and multiple preview, path planning."""
 
+from .base import Command, ControlContext, Controller, LoopState
 from .law import shape_error, tracking_law
 from .planning import PathPlanning, Plan
-from .preview import Command, ControlContext, Controller, MultiplePreview, NoPreview, SinglePreview
+from .preview import MultiplePreview, NoPreview, SinglePreview
+from .registry import (
+    controller_class,
+    controller_names,
+    controller_parameters,
+    make_controller,
+    register_controller,
+)
 
 __all__ = [
     "Command",
     "ControlContext",
     "Controller",
+    "LoopState",
     "MultiplePreview",
     "NoPreview",
     "PathPlanning",
     "Plan",
     "SinglePreview",
+    "controller_class",
+    "controller_names",
+    "controller_parameters",
+    "make_controller",
+    "register_controller",
     "shape_error",
     "tracking_law",
 ]

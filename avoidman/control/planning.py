@@ -9,8 +9,9 @@ from tqdm.auto import tqdm
 
 from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
+from .base import Command, ControlContext, Controller
 from .law import shape_error
-from .preview import Command, ControlContext, Controller
+from .registry import register_controller
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,7 @@ class Plan:
         return f"Plan(samples={self.times.size}, min_S={self.values.min():.6g})"
 
 
+@register_controller
 class PathPlanning(Controller):
     """Off-line global baseline (docs/theory.md §6): it knows the whole path and object in advance.
 
@@ -267,7 +269,7 @@ class PathPlanning(Controller):
         fraction = (t - times[j]) / (times[j + 1] - times[j])
         return shapes[j] + fraction * shape_error(self.context.robot, shapes[j + 1], shapes[j])
 
-    def command(self, t, q, window) -> Command:
+    def command(self, t, q, window, state=None) -> Command:
         goal = self.symmetries.nearest(self.planned_shape(t + self.lead), q)
         velocity = self.kv * shape_error(self.context.robot, goal, q)
         return Command(velocity, future_shapes=[goal], future_times=[t + self.lead])

@@ -3,71 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
+from .base import Command, ControlContext, Controller
 from .law import shape_error
+from .registry import register_controller
 
 
-@dataclass
-class ControlContext:
-    """What a controller is set up with before a run.
-
-    Attributes:
-        robot: the arm.
-        scene: the working scene (or ``None``).
-        index_kwargs: keyword arguments of the AMSIP index (e.g. ``length_unit``, ``ke``, ``ku``).
-        dt: the control period (s).
-        seed: RNG seed for the GA.
-        q0: the initial configuration (GA populations are seeded with its shape).
-        path: the whole desired path; given only to off-line controllers (``offline = True``),
-            preview controllers see the path through their camera window alone.
-    """
-
-    robot: object
-    scene: object
-    index_kwargs: dict = field(default_factory=dict)
-    dt: float = 1.0 / 30.0
-    seed: int = 0
-    q0: np.ndarray | None = None
-    path: object = None
-
-
-@dataclass
-class Command:
-    """One period's decision: the null-space velocity v and what it aims at."""
-
-    null_velocity: np.ndarray | None
-    future_shapes: list[np.ndarray] = field(default_factory=list)
-    future_times: list[float] = field(default_factory=list)
-    future_fitness: list[float] = field(default_factory=list)
-
-
-class Controller:
-    """Base class: ``reset(context)`` once, then ``command(t, q, window)`` every period.
-
-    Attributes:
-        horizon: how far ahead (s) the controller reads the path through its camera window.
-        name: a short name for logs and tables.
-    """
-
-    horizon: float = 0.0
-    name: str = "controller"
-    offline: bool = False
-
-    def reset(self, context: ControlContext) -> None:
-        self.context = context
-
-    def command(self, t: float, q: np.ndarray, window) -> Command:  # pragma: no cover
-        raise NotImplementedError
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(horizon={self.horizon:g})"
-
-
+@register_controller
 class NoPreview(Controller):
     """The minimum-norm solution (v = 0), or a local AMSIP gradient ascent in the null space.
 
@@ -88,7 +35,7 @@ class NoPreview(Controller):
         self.gradient_gain = float(gradient_gain)
         self.step = float(step)
 
-    def command(self, t, q, window) -> Command:
+    def command(self, t, q, window, state=None) -> Command:
         if self.gradient_gain == 0.0 or window.scene is None:
             return Command(None)
         from ..indices import amsip
@@ -102,6 +49,7 @@ class NoPreview(Controller):
         return Command(self.gradient_gain * gradient)
 
 
+@register_controller
 class MultiplePreview(Controller):
     """Multiple preview control: p future optimal shapes, weighted (docs/theory.md §6).
 
@@ -146,6 +94,12 @@ class MultiplePreview(Controller):
     """
 
     name = "multiple"
+    hint_keys: ClassVar[dict[str, str]] = {
+        "multiple_horizon": "horizon",
+        "weights": "weights",
+        "kv": "kv",
+        "population": "population",
+    }
 
     def __init__(
         self,
@@ -202,7 +156,7 @@ class MultiplePreview(Controller):
     def future_times(self, t: float) -> np.ndarray:
         return t + self.step_ahead * np.arange(1, self.weights.size + 1)
 
-    def command(self, t, q, window) -> Command:
+    def command(self, t, q, window, state=None) -> Command:
         times = self.future_times(t)
         targets = np.atleast_2d(window.position(times))
         results = self.ga.step_many(targets)
@@ -218,6 +172,7 @@ class MultiplePreview(Controller):
         )
 
 
+@register_controller
 class SinglePreview(MultiplePreview):
     """Single preview control: one future optimal shape at t* = t + t̃ (docs/theory.md §6).
 
@@ -230,6 +185,11 @@ class SinglePreview(MultiplePreview):
     """
 
     name = "single"
+    hint_keys: ClassVar[dict[str, str]] = {
+        "single_horizon": "horizon",
+        "kv": "kv",
+        "population": "population",
+    }
 
     def __init__(self, horizon: float = 10.0, kv: float | Sequence[float] = 0.5, **options):
         super().__init__(horizon=horizon, weights=(1.0,), kv=kv, **options)

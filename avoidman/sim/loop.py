@@ -8,8 +8,14 @@ import warnings
 import numpy as np
 from tqdm.auto import tqdm
 
-from ..control.limits import joint_rate_bounds, limited_tracking_law
-from ..control.preview import ControlContext, Controller
+from ..control.base import Command, ControlContext, Controller, LoopState
+from ..control.law import resolve_task
+from ..control.limits import (
+    BOUND_SLACK,
+    LimitedRate,
+    joint_rate_bounds,
+    limited_tracking_law,
+)
 from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
 from .log import ARRAYS, CollisionEvent, SimulationLog
@@ -71,15 +77,18 @@ def simulate(
 ) -> SimulationLog:
     """Run a controller along an EE path at a fixed control period (docs/theory.md §6).
 
-    Every period: read r_d(t), ṙ_d(t) (through the controller's camera window), ask the
-    controller for its null-space velocity v (one GA generation per period for the preview
-    controllers), and integrate
+    Every period: compute the forward pass once (tips, J_1..J_n: the controller's
+    :class:`~avoidman.control.LoopState`), ask the controller for its command through its camera
+    window (one GA generation per period for the preview controllers), and integrate
 
     .. math::
 
         \\dot q = J_n^+ (\\dot r_d + K_p (r_d - r)) + L_n v
 
-    over the period in ``substeps`` midpoint-rule steps, re-evaluating J_n at each (v is held). The
+    over the period in ``substeps`` midpoint-rule steps, re-evaluating J_n at each (v is held).
+    A controller may instead return its own joint velocity q̇_c (held over the period), which is
+    then the whole q̇, or is added to the tracking law J_n⁺(ṙ_d + K_p(r_d − r)) unprojected
+    (:class:`~avoidman.control.Command`); such a q̇ is clipped into the step's bounds below. The
     URDF's joint position and velocity limits bound q̇ over each step; a joint that would cross
     its bound is held there and the EE task is re-solved with the others (saturation in the
     null space, :func:`~avoidman.control.limits.limited_tracking_law`); only when no joint can
@@ -125,7 +134,9 @@ def simulate(
             f"{np.round(path.position(0.0), 4).tolist()}"
         )
     offline_path = path if getattr(controller, "offline", False) else None
-    controller.reset(ControlContext(robot, scene, index_kwargs, dt, seed, q.copy(), offline_path))
+    controller.reset(
+        ControlContext(robot, scene, index_kwargs, dt, seed, q.copy(), offline_path, float(kp))
+    )
     length_unit = index_kwargs.get("length_unit", 1.0)
     ke, ku = index_kwargs.get("ke", 1.0), index_kwargs.get("ku", 1.0)
     record = {name: [] for name in ARRAYS}
@@ -149,7 +160,8 @@ def simulate(
                     t, hit.link, hit.point_index, hit.position, hit.object_name, hit.depth
                 )
             )
-        command = controller.command(t, q, window)
+        state = LoopState.from_kinematics(robot, q, tips, jacobians, target, path.velocity(t), kp)
+        command = controller.command(t, q, window, state)
         future.append(command.future_shapes)
         q_next, qdot, leak, saturated = _integrate(robot, q, path, t, dt, command, kp, substeps)
         for name, value in (
@@ -210,15 +222,27 @@ def _integrate(robot, q, path, t, dt, command, kp, substeps):
     return q, mean_qdot, leak, saturated
 
 
-def _law(robot, q, path, now, command, kp, bounds):
+def _law(robot, q, path, now, command: Command, kp, bounds):
     """The limited tracking law at (q, now) and the EE velocity ‖J_n q̇_null‖ its shape part
-    adds (zero up to rounding)."""
+    adds (zero up to rounding; 0 for a controller's own joint velocity, which has no such part).
+    """
     ee_position, ee_jacobian = robot.ee_kinematics(q)
     error = path.position(now) - ee_position[robot.task_rows]
-    rate = limited_tracking_law(
-        ee_jacobian, path.velocity(now) + kp * error, command.null_velocity, *bounds
-    )
-    return rate, float(np.linalg.norm(ee_jacobian @ rate.null_part))
+    task_velocity = path.velocity(now) + kp * error
+    if command.joint_velocity is None:
+        rate = limited_tracking_law(ee_jacobian, task_velocity, command.null_velocity, *bounds)
+        return rate, float(np.linalg.norm(ee_jacobian @ rate.null_part))
+    qdot = np.asarray(command.joint_velocity, dtype=float)
+    if command.add_task_law:
+        qdot = resolve_task(ee_jacobian, task_velocity, np.zeros(robot.n))[0] + qdot
+    return _bounded(qdot, *bounds), 0.0
+
+
+def _bounded(qdot: np.ndarray, low: np.ndarray, high: np.ndarray) -> LimitedRate:
+    """A controller's own q̇ clipped into the step's bounds; clipped joints count as clamped."""
+    clipped = np.clip(qdot, low, high)
+    clamped = np.abs(clipped - qdot) > BOUND_SLACK
+    return LimitedRate(clipped, np.zeros_like(clipped), clamped)
 
 
 def _show(viewer, q, t, command, window) -> None:
