@@ -44,10 +44,7 @@ class PathPlanning(Controller):
     always exists). A shape has several joint vectors (:mod:`avoidman.kinematics.symmetry`):
     the chosen plan keeps, at every sample, the copy nearest the shape before (so interpolation
     between samples stays on one copy), and the servo aims at the copy nearest the arm (the
-    PA10's W2, which moves no tip, is then not chased). Measuring the DP's jumps between
-    nearest copies as well was tried and left out: on ``pa10_corner`` it made the plan's S
-    higher and the run's lower and less even (mean S 1053 / 962 / 594 for seeds 0 / 1 / 2).
-    On line it steers the shape towards the plan interpolated a little ahead:
+    PA10's W2, which moves no tip, is then not chased). On line it steers the shape towards the plan interpolated a little ahead:
     ``v = K_v (q_plan(t + lead) − q)``. It is the reference, not a real-time method.
 
     **GA candidates** (arms without a planar map, e.g. the PA10): one :class:`OneStepGA` with
@@ -64,39 +61,21 @@ class PathPlanning(Controller):
     has a successor without a jump; without them the populations' bests switch between
     equivalent shapes (a wrist flip; any value of the PA10's W2, which moves no link tip and so
     leaves S unchanged) and the plan has to take penalised jumps that the servo then chases at
-    full joint speed.
-
-    Until this design every sample ran ``candidates`` fresh GAs for 60 generations each. On
-    ``pa10_corner`` (36 s, 73 samples; ``simulate`` with seeds 0 / 1 / 2) the old planner took
-    75–99 s and produced plans with 54 jumps beyond ω_max Δt (seed 0; mean S of the plan 1107,
-    of the run 274 / 339 / 311, max tracking error 0.082 / 0.051 / 0.049 mm); with the defaults
-    the whole run takes 9–11 s, the per-sample best candidate is as good (seed 0: mean 1109
-    against 1107, within 0.1 % at 72 of 73 samples), the plan has one such jump (mean S 1088:
-    continuity costs 2 %), and the run follows it: mean S 1037 / 857 / 1050, max tracking
-    error 0.069 / 0.060 / 0.038 mm, no collision; with the servo on the nearest copy (above)
-    mean S 1058 / 1055 / 1058, max tracking error 0.023 / 0.024 / 0.036 mm, 8–9 s; with the plan
-    starting at the arm's own start shape (the first sample's only candidate; before, it
-    started on a wrist-flipped copy of a candidate within 0.007 rad of it) 1063 / 1055 / 1058
-    and 0.024 / 0.024 / 0.025 mm.
+    full joint speed. The measurements behind this design and its defaults are in
+    docs/controllers.md.
 
     Args:
         sample_period: Δt between planned shapes (s).
         candidates: shapes kept per sample.
         max_joint_speed: ω_max (rad/s) of the continuity limit. Default 0.9 rad/s: just under
             the slowest joint of the bundled robots (the PA10's S1 and S2, 0.995 rad/s; the
-            planar arms allow 1.57 rad/s). Measured in ``scripts/preview_study.py`` (100 random
-            recess objects): with 0.5 rad/s the plan had to take penalised jumps between
-            distant peaks, which the on-line servo then crossed straight through the object, in
-            28 of 100 instances; with 0.9 rad/s 5 of 100 still collide.
+            planar arms allow 1.57 rad/s).
         kv: K_v (1/s).
         lead: how far ahead of t the plan is read (s).
         map_step_deg: grid step of the planar maps.
         progress: show a progress bar over the samples.
         first_generations: GA generations at the first sample (GA candidates only).
-        generations: GA generations at every later sample (GA candidates only). On
-            ``pa10_corner``, seed 0 (mean S of the run and of the plan, run time): 5 gives
-            1017 and 1042 in 5 s, 10 gives 1037 and 1088 in 9 s, 20 gives 695 and 1067 in 14 s
-            (more generations let the populations' bests move further between samples).
+        generations: GA generations at every later sample (GA candidates only).
     """
 
     name = "planning"

@@ -64,23 +64,16 @@ class MultiplePreview(Controller):
     roll-pitch-roll groups, joints that move no tip, 2π turns; see
     :mod:`avoidman.kinematics.symmetry`), and the GA may offer any of them: each q̃_d(t_k^*) is
     taken as its copy nearest q before the weighted sum, which would otherwise average joint
-    vectors of different copies into a shape that is none of them (found on the PA10, whose
-    three future shapes sat on different shoulder/wrist flips and drove the arm away from the
-    best shape after the corner). The difference is taken the short way round for unlimited
-    joints.
+    vectors of different copies into a shape that is none of them. The difference is taken the
+    short way round for unlimited joints.
 
     **GA settings of the controller.** The populations must *track* their optimum from period
     to period (docs/theory.md §5): the law above is a local servo on q̃ − q, with no collision check
     between q and q̃, and the weighted sum is a meaningful shape only when the p shapes lie on
     the same peak of the S map. So the controller runs the GA as a local tracker, whatever the
     GA's own (global-search) defaults: mutation steps of at most ``mutation_scale`` = 0.2 rad
-    (σ drawn log-uniformly in [0.002, 0.2] rad) and no random immigrants. Measured on
-    ``planar_steps`` (``scripts/planar_tracking.py``): with immigrants or mutation steps of
-    2 rad, an individual on another, momentarily fitter peak becomes the offered shape at once
-    (elitism), the arm is servoed straight across the configuration space towards it, and both
-    preview controllers hit the recess lip B' at 13-17 s; the three future shapes then also
-    come from different peaks (q2 = +104° and −102° blended at t = 4 s). Every setting can be
-    overridden by keyword.
+    (σ drawn log-uniformly in [0.002, 0.2] rad) and no random immigrants; every setting can be
+    overridden by keyword. The measurements behind both choices are in docs/controllers.md.
 
     Args:
         horizon: t̃, the spacing of the future times (s); the controller reads p·t̃ ahead.
