@@ -76,13 +76,17 @@ class FrameNotFound(RobotLoadError):
     Attributes:
         name: The frame asked for.
         frames: The frames the model has.
+        role: What the frame was asked for as (``"end-effector frame"``, ``"tip frame (link 2)"``).
     """
 
-    def __init__(self, name: str, frames, *, source: str | None = None) -> None:
+    def __init__(
+        self, name: str, frames, *, source: str | None = None, role: str = "frame"
+    ) -> None:
         self.name = name
         self.frames = list(frames)
+        self.role = role
         shown = ", ".join(self.frames[:30]) + (" ..." if len(self.frames) > 30 else "")
-        super().__init__(f"unknown frame {name!r}; the model has: {shown}", source=source)
+        super().__init__(f"unknown {role} {name!r}; the model has: {shown}", source=source)
 
 
 class ScenarioError(AvoidmanError, ValueError):

@@ -84,7 +84,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import FrameNotFound, InputError, ScenarioError
 from .kinematics import Robot, load_robot
 from .kinematics.tasks import TASK_ROWS
 from .scene import Box, Mesh, Polygon, PotentialShells, Scene, Sphere
@@ -477,20 +477,14 @@ class _Reader:
             target = os.fspath((Path(self.file).parent / Path(name).expanduser()).resolve())
         try:
             robot = load_robot(target, **kwargs)
-        except FileNotFoundError as exc:
-            raise self.error("robot.name", str(exc)) from exc
+        except FrameNotFound as exc:
+            key = "robot.ee_frame" if exc.name == kwargs.get("ee_frame") else "robot.tip_frames"
+            raise self.error(key, str(exc)) from exc
+        except InputError as exc:
+            key = f"robot.{exc.name}" if exc.name in ("task", "lengths", "tip_frames") else None
+            raise self.error(key or "robot.name", str(exc)) from exc
         except ValueError as exc:
-            text = str(exc)
-            key = "robot.name"
-            if "tip_frames" in kwargs and "tip" in text:
-                key = "robot.tip_frames"
-            elif "ee_frame" in kwargs and "end-effector" in text:
-                key = "robot.ee_frame"
-            elif text.startswith("unknown robot"):
-                from .kinematics import available_robots
-
-                text = f"{text}{_suggest(name, available_robots())}"
-            raise self.error(key, text) from exc
+            raise self.error("robot.name", str(exc)) from exc
         if any(r > 2 for r in robot.task_rows):
             raise self.error(
                 "robot.task",

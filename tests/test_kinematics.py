@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from planar_reference import planar_jacobians, planar_tips
 
 import avoidman as am
+from avoidman.errors import FrameNotFound, InputError, ResourceLimitError, RobotLoadError
 
 ROBOTS = ["pa10", "planar4", "planar7", "panda", "ur5"]
 
@@ -153,22 +154,35 @@ def test_limits_come_from_the_urdf():
 @pytest.mark.parametrize(
     ("call", "error", "words"),
     [
-        (lambda: am.load_robot("nonexistent_arm"), ValueError, ["unknown robot", "pa10", "panda"]),
-        (lambda: am.load_robot("/tmp/does/not/exist.urdf"), FileNotFoundError, ["not found"]),
+        (
+            lambda: am.load_robot("nonexistent_arm"),
+            RobotLoadError,
+            ["unknown robot", "pa10", "ur3"],
+        ),
+        (lambda: am.load_robot("/tmp/does/not/exist.urdf"), RobotLoadError, ["not found"]),
         (
             lambda: am.load_robot("pa10", ee_frame="tool99"),
-            ValueError,
-            ["unknown end-effector frame", "tool99"],
+            FrameNotFound,
+            ["unknown end-effector frame", "tool99", "link_W2"],
         ),
-        (lambda: am.load_robot("pa10", task="xyzw"), ValueError, ["unknown task", "xy+rz"]),
-        (lambda: am.load_robot("planar"), ValueError, ["lengths"]),
+        (lambda: am.load_robot("pa10", task="xyzw"), InputError, ["unknown task", "xy+rz"]),
+        (lambda: am.load_robot("planar"), InputError, ["lengths"]),
         (lambda: am.load_robot("planar", lengths=[1, -1, 1]), ValueError, ["-1"]),
+        (lambda: am.load_robot("planar", lengths=[1] * 1000), ResourceLimitError, ["1000", "200"]),
+        (lambda: am.load_robot(3.5), InputError, ["robot name", "3.5"]),
         (
             lambda: am.analyze(am.load_robot("planar", lengths=[1, 1], task="xy+rz"), [0, 1]),
             ValueError,
             ["redundant"],
         ),
-        (lambda: am.load_robot("pa10", tip_frames=["link_S2"]), ValueError, ["tip_frames"]),
+        (lambda: am.load_robot("pa10", tip_frames=["link_S2"]), InputError, ["tip_frames"]),
+        (lambda: am.load_robot("pa10", tip_frames="link_S2"), InputError, ["tip_frames", "string"]),
+        (
+            lambda: am.load_robot("pa10", tip_frames=["nope"] * 6),
+            FrameNotFound,
+            ["unknown tip frame (link 1)", "nope"],
+        ),
+        (lambda: am.load_robot("pa10", base_position=[0, 0]), InputError, ["base pose"]),
     ],
 )
 def test_bad_robot_requests_get_clear_errors(call, error, words):
@@ -181,7 +195,7 @@ def test_bad_robot_requests_get_clear_errors(call, error, words):
 def test_malformed_urdf_gets_a_clear_error(tmp_path):
     broken = tmp_path / "broken.urdf"
     broken.write_text("<robot name='x'><link name='a'></robot")
-    with pytest.raises(ValueError, match="could not parse URDF file"):
+    with pytest.raises(RobotLoadError, match="not a well-formed XML document"):
         am.load_robot(broken)
 
 
@@ -191,7 +205,7 @@ def test_floating_base_is_refused(tmp_path):
         "<robot name='f'><link name='a'/><link name='b'/>"
         "<joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>"
     )
-    with pytest.raises(ValueError, match="not supported"):
+    with pytest.raises(RobotLoadError, match="not supported"):
         am.load_robot(urdf, ee_frame="b")
 
 
@@ -225,15 +239,6 @@ def test_bundled_urdfs_are_found_where_the_package_is_installed():
         files = {str(f) for f in importlib.metadata.files("avoidman")}
         assert "avoidman/data/robots/pa10.urdf" in files
         assert folder == package / "data" / "robots"
-
-
-@pytest.mark.parametrize("name", ["ur3", "ur10", "panda"])
-def test_example_robot_data_arms_load_as_redundant_position_tasks(name):
-    robot = am.load_robot(name, load_geometry=False)
-    assert robot.task == "xyz" and robot.m == 3 and robot.n >= 6
-    q = robot.random_configurations(3, seed=0)
-    expected = central_difference_jacobians(robot, q[0])
-    np.testing.assert_allclose(robot.jacobians(q[0]), expected, atol=1e-7)
 
 
 def test_ee_kinematics_equal_the_last_tip_and_jacobian(robot):

@@ -1,16 +1,24 @@
 """Robots on Pinocchio: loading, tip frames, task selectors and batched tip Jacobians."""
 
-from .loading import available_robots, load_robot, robots_directory
+from .loading import MAX_JOINTS, available_robots, load_robot
 from .planar_urdf import planar_urdf
 from .robot import Robot
 from .tasks import TASK_ROWS, task_rows
+from .urdf_validation import UrdfTree, read_urdf, validate_urdf
+from .zoo import ZOO, ZooRobot, robots_directory
 
 __all__ = [
+    "MAX_JOINTS",
     "TASK_ROWS",
+    "ZOO",
     "Robot",
+    "UrdfTree",
+    "ZooRobot",
     "available_robots",
     "load_robot",
     "planar_urdf",
+    "read_urdf",
     "robots_directory",
     "task_rows",
+    "validate_urdf",
 ]
