@@ -9,8 +9,10 @@ from functools import cached_property
 
 import numpy as np
 
+from . import engine
 from . import nullspace as ns
 from ._validation import check_links
+from .errors import InputError
 from .kinematics import Robot
 
 
@@ -30,7 +32,8 @@ class AvoidanceAnalysis:
         rank: (n,) numerical ranks (one rule: :func:`avoidman.nullspace.rank_tolerance`).
         singular_values: (n, m), descending, zeros past the rank (the ellipsoid semi-axes).
         axes: (n, m, m) left singular vectors, proper rotations (ellipsoid directions).
-        kind: (n,) ``"complete"`` | ``"partial"`` | ``"none"``.
+        kind: (n,) ``"complete"`` | ``"partial"`` | ``"none"`` (built from ``rank`` when first
+            read).
         volume: (n,) V_i = c_r σ_1 ⋯ σ_r (docs/theory.md §4).
         tips: (n + 1, 3) base point and link tips.
         jacobians: (n, m, n) J_1 .. J_n.
@@ -45,7 +48,6 @@ class AvoidanceAnalysis:
     rank: np.ndarray
     singular_values: np.ndarray
     axes: np.ndarray
-    kind: np.ndarray
     volume: np.ndarray
     tips: np.ndarray
     jacobians: np.ndarray
@@ -61,6 +63,11 @@ class AvoidanceAnalysis:
         return f"AvoidanceAnalysis(robot={self.robot.name!r}, {what}, done={self.done})"
 
     # ------------------------------------------------------------ derived quantities
+    @cached_property
+    def kind(self) -> np.ndarray:
+        """(n,) ``"complete"`` (rank m), ``"partial"`` (0 < rank < m) or ``"none"`` (rank 0)."""
+        return ns.ellipsoid_kind(self.rank, self.robot.m)
+
     @property
     def predicted_bands(self) -> np.ndarray:
         """(n, 2) the rank bands the theorem predicts under either non-singular assumption."""
@@ -118,22 +125,20 @@ def _from_stage(robot, q, stage, tips, jacobians, rtol) -> AvoidanceAnalysis:
     tolerance = stage.tolerance
     # ᵅM_n = J_n P = 0 identically (P projects into the null space of J_n): its ellipsoid is
     # "none" by definition, so only links 1..n-1 are decomposed; the computed ᵅM_n stays in M.
-    sigma, axes, rank, kind = ns.avoidance_ellipsoids(
+    sigma, axes, rank, _ = ns.avoidance_ellipsoids(
         stage.matrices[..., :-1, :, :], tolerance[..., None]
     )
     batch, m = stage.matrices.shape[:-3], robot.m
     sigma = np.concatenate([sigma, np.zeros((*batch, 1, m))], axis=-2)
     axes = np.concatenate([axes, np.broadcast_to(np.eye(m), (*batch, 1, m, m))], axis=-3)
     rank = np.concatenate([rank, np.zeros((*batch, 1), dtype=rank.dtype)], axis=-1)
-    kind = np.concatenate([kind, np.full((*batch, 1), "none", dtype=object)], axis=-1)
     return AvoidanceAnalysis(
         robot=robot,
-        q=q,
+        q=q.copy(),
         M=stage.matrices,
         rank=rank,
         singular_values=sigma,
         axes=axes,
-        kind=kind,
         volume=ns.ellipsoid_measure(sigma, rank),
         tips=tips,
         jacobians=jacobians,
@@ -145,54 +150,135 @@ def _from_stage(robot, q, stage, tips, jacobians, rtol) -> AvoidanceAnalysis:
     )
 
 
-def _kinematics(robot: Robot, q):
-    robot.require_redundant()
-    q = robot.check_q(q)
-    tips, jacobians = robot.kinematics(q)
-    return q, tips, jacobians
-
-
 def _warn_if_singular(stage: ns.AvoidanceStage) -> None:
     sigma, tolerance = stage.ee_singular_values, stage.tolerance
     smallest, largest = sigma[..., -1], sigma[..., 0]
     singular = smallest <= tolerance
     near = ~singular & (smallest < ns.NEAR_SINGULAR_RATIO * largest)
     if np.any(singular) or np.any(near):
-        total = singular.size
-        warnings.warn(
-            f"end-effector Jacobian singular in {int(singular.sum())} and near-singular "
-            f"(σ_min/σ_max < {ns.NEAR_SINGULAR_RATIO:g}) in {int(near.sum())} of {total} "
-            "configuration(s): the null-space projector is ill-conditioned there",
-            SingularityWarning,
-            stacklevel=3,
+        _singularity_warning(int(singular.sum()), int(near.sum()), singular.size)
+
+
+def _singularity_warning(singular: int, near: int, total: int) -> None:
+    warnings.warn(
+        f"end-effector Jacobian singular in {singular} and near-singular "
+        f"(σ_min/σ_max < {ns.NEAR_SINGULAR_RATIO:g}) in {near} of {total} "
+        "configuration(s): the null-space projector is ill-conditioned there",
+        SingularityWarning,
+        stacklevel=4,
+    )
+
+
+#: Fields of :class:`AvoidanceAnalysis` filled by the compiled kernel, by its output names.
+_COMPILED_FIELDS = {
+    "tips": "tips",
+    "jacobians": "jacobians",
+    "M": "matrices",
+    "projector": "projector",
+    "singular_values": "sigma",
+    "axes": "axes",
+    "rank": "rank",
+    "volume": "volume",
+    "ee_singular_values": "ee_sigma",
+    "tolerance": "tolerance",
+}
+
+
+def _check_out(out, robot: Robot, q: np.ndarray) -> AvoidanceAnalysis:
+    if not isinstance(out, AvoidanceAnalysis) or out.done:
+        raise InputError(
+            "out must be an AvoidanceAnalysis returned by analyze (a first analysis), got "
+            f"{type(out).__name__}",
+            name="out",
         )
+    if out.robot is not robot or out.q.shape != q.shape:
+        raise InputError(
+            f"out holds an analysis of {out.robot.name!r} with q of shape {out.q.shape}; this "
+            f"call is for {robot.name!r} with q of shape {q.shape}",
+            name="out",
+        )
+    for name in ("kind", "part_non_singular", "all_non_singular", "stoppable", "ee_rank"):
+        out.__dict__.pop(name, None)  # cached properties of the previous contents
+    return out
 
 
-def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL) -> AvoidanceAnalysis:
+def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> AvoidanceAnalysis:
+    flat = np.ascontiguousarray(q).reshape(-1, robot.n)
+    buffers = None if out is None else out.__dict__.get("_buffers")
+    buffers = engine.dispatch.kernels().analyze(robot, flat, rtol, ns.NEAR_SINGULAR_RATIO, buffers)
+    flags = buffers["flags"]
+    if flags.any():
+        singular = int(np.count_nonzero(flags == 1))
+        _singularity_warning(singular, int(np.count_nonzero(flags)) - singular, flags.size)
+    if out is not None and "_buffers" in out.__dict__:
+        np.copyto(out.q, q)
+        out.rtol = rtol
+        return out
+    batch = q.shape[:-1]
+    fields = {
+        name: buffers[key].reshape(batch + buffers[key].shape[1:])
+        for name, key in _COMPILED_FIELDS.items()
+    }
+    if out is not None:  # an analysis of the numpy engine: it takes these arrays
+        _refill(out, q, rtol, fields)
+        out.__dict__["_buffers"] = buffers
+        return out
+    result = AvoidanceAnalysis(robot=robot, q=q.copy(), rtol=rtol, **fields)
+    result.__dict__["_buffers"] = buffers
+    return result
+
+
+def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> AvoidanceAnalysis:
     """First avoidance analysis of every link at q (or at each configuration of a batch Q).
 
     .. math::
 
         {}^1M_i = J_i (I_n - J_n^+ J_n),\\qquad V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
 
+    (docs/theory.md §3, §4). Runs on the engine in force (:func:`avoidman.engine.active_engine`:
+    compiled when numba is installed, ``AVOIDMAN_ENGINE=numpy`` forces the numpy reference);
+    both give the same ranks and singular values to rounding.
+
     Args:
         robot: a loaded :class:`~avoidman.kinematics.Robot`.
         q: configuration (n,) or batch (B, n).
         rtol: relative rank tolerance (see :func:`avoidman.nullspace.rank_tolerance`).
+        out: an analysis returned by an earlier call for this robot and this shape of q; its
+            arrays are overwritten and it is returned (no new arrays for repeated calls).
 
     Returns:
         An :class:`AvoidanceAnalysis`.
 
     Raises:
-        ValueError: q of the wrong shape or with NaN.
+        ValueError: q of the wrong shape or with NaN, a bad ``rtol``.
+        InputError: ``out`` is not an analysis of this robot and shape.
 
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    q, tips, jacobians = _kinematics(robot, q)
+    robot.require_redundant()
+    q = robot.check_q(q)
+    rtol = ns.check_rtol(rtol)
+    if out is not None:
+        out = _check_out(out, robot, q)
+    if engine.compiled():
+        return _compiled_analysis(robot, q, rtol, out)
+    tips, jacobians = robot.kinematics(q)
     stage = ns.first_avoidance_matrices(jacobians, rtol)
     _warn_if_singular(stage)
-    return _from_stage(robot, q, stage, tips, jacobians, rtol)
+    result = _from_stage(robot, q, stage, tips, jacobians, rtol)
+    if out is None:
+        return result
+    _refill(out, q, rtol, {name: getattr(result, name) for name in _COMPILED_FIELDS})
+    out.__dict__.pop("_buffers", None)
+    return out
+
+
+def _refill(out: AvoidanceAnalysis, q: np.ndarray, rtol: float, fields: dict) -> None:
+    for name, value in fields.items():
+        setattr(out, name, value)
+    out.q = q.copy()
+    out.rtol = rtol
 
 
 def plural(
@@ -214,7 +300,9 @@ def plural(
     order = check_links(order, robot.n, "order link")
     if len(set(order)) != len(order):
         raise ValueError(f"order must not repeat a link, got {order}")
-    q, tips, jacobians = _kinematics(robot, q)
+    robot.require_redundant()
+    q = robot.check_q(q)
+    tips, jacobians = robot.kinematics(q)
     stages = ns.plural_avoidance_matrices(jacobians, order, rtol)
     _warn_if_singular(stages[0])
     return [_from_stage(robot, q, s, tips, jacobians, rtol) for s in stages]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import engine
 from .. import nullspace as ns
 from ._common import (
     DEFAULT_TARGET_TOLERANCE,
@@ -19,9 +20,11 @@ from .measure import avoidance_singular_values, measures_from_singular_values
 
 
 def _amsi(jacobians, weights, length_unit, strict, rtol, reached=None) -> np.ndarray:
-    """¹E for trusted inputs (the array layer that maps and the GA call)."""
-    sigma, rank = avoidance_singular_values(jacobians, rtol, links=slice(0, -1))
-    values = measures_from_singular_values(sigma, rank, length_unit, strict) @ weights
+    """¹E for trusted inputs (the array layer that maps and the GA call), on the engine in force."""
+    values = engine.amsi_values(jacobians, weights, length_unit, strict, rtol)
+    if values is None:
+        sigma, rank = avoidance_singular_values(jacobians, rtol, links=slice(0, -1))
+        values = measures_from_singular_values(sigma, rank, length_unit, strict) @ weights
     return values if reached is None else np.where(reached, values, 0.0)
 
 
@@ -103,6 +106,6 @@ def amsi(
     robot = check_robot(robot)
     weights = check_weights(weights, robot.n)
     unit_factor(length_unit, robot.task_rows)
-    tips, jacobians = robot.kinematics(robot.check_q(q))
+    tips, jacobians = engine.kinematics(robot, robot.check_q(q))
     reached = None if target is None else target_reached(robot, tips, target, target_tolerance)
     return scalar_or_array(_amsi(jacobians, weights, length_unit, bool(strict), rtol, reached))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import engine
 from .. import nullspace as ns
 from ._common import (
     DEFAULT_TARGET_TOLERANCE,
@@ -22,7 +23,7 @@ from .potential import check_scene
 
 def _amsip(tips, jacobians, scene, ke, ku, weights, length_unit, strict, rtol, reached=None):
     """¹S for trusted inputs (the array layer that maps and the GA call)."""
-    values = ku * scene.potential(tips)
+    values = ku * engine.potential(scene, tips)
     if ke != 0.0:
         values = values + ke * _amsi(jacobians, weights, length_unit, strict, rtol, reached)
     return values
@@ -116,7 +117,7 @@ def amsip(
     weights = check_weights(weights, robot.n)
     unit_factor(length_unit, robot.task_rows)
     ke, ku = check_gain(ke, "ke"), check_gain(ku, "ku")
-    tips, jacobians = robot.kinematics(robot.check_q(q))
+    tips, jacobians = engine.kinematics(robot, robot.check_q(q))
     reached = None if target is None else target_reached(robot, tips, target, target_tolerance)
     values = _amsip(
         tips, jacobians, scene, ke, ku, weights, length_unit, bool(strict), rtol, reached

@@ -21,7 +21,14 @@ from .projector import (
     pseudo_inverse,
     range_projector,
 )
-from .rank import DEFAULT_RTOL, NEAR_SINGULAR_RATIO, numerical_rank, rank_tolerance, velocity_scale
+from .rank import (
+    DEFAULT_RTOL,
+    NEAR_SINGULAR_RATIO,
+    check_rtol,
+    numerical_rank,
+    rank_tolerance,
+    velocity_scale,
+)
 from .realize import Realization, TaskVerdict, realize
 from .stopping import stoppable
 from .svd import compact_svd, left_singular_vectors, singular_values
@@ -35,6 +42,7 @@ __all__ = [
     "TaskVerdict",
     "all_non_singular",
     "avoidance_ellipsoids",
+    "check_rtol",
     "compact_svd",
     "complement_projector",
     "ellipsoid_kind",

@@ -48,9 +48,19 @@ def rank_tolerance(scale: np.ndarray, shape: tuple[int, int], rtol: float = DEFA
     Returns:
         Tolerance per configuration, same shape as ``scale``.
     """
+    check_rtol(rtol)
+    return rtol * max(shape) * np.asarray(scale, dtype=float)
+
+
+def check_rtol(rtol: float) -> float:
+    """``rtol`` as a float after checking that it is finite and positive.
+
+    Raises:
+        ValueError: it is not.
+    """
     if not np.isfinite(rtol) or rtol <= 0:
         raise ValueError(f"rtol must be a finite positive number, got {rtol!r}")
-    return rtol * max(shape) * np.asarray(scale, dtype=float)
+    return float(rtol)
 
 
 def numerical_rank(singular_values: np.ndarray, tolerance: np.ndarray) -> np.ndarray:

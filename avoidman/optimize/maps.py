@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm.auto import tqdm
 
+from .. import engine
 from .. import nullspace as ns
 from .._validation import check_finite, check_vector
 from ..indices._common import check_gain, check_robot, check_weights, unit_factor
@@ -523,7 +524,7 @@ def _evaluator(index: str, scene, options: dict, length_unit: float):
         tips = np.empty((*chain.shape[:-1], 3))
         tips[..., :2] = chain + base[:2]
         tips[..., 2] = base[2]
-        potential = scene.potential(tips)
+        potential = engine.potential(scene, tips)
         return options["ke"] * energy + options["ku"] * potential, energy, potential
 
     return {"amsi": amsi, "sv_sum": sv_sum, "amsip": amsip}[index]

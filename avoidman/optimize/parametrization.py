@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import engine
 from .._validation import as_float_array, check_finite, check_links, check_positive
 from ..kinematics import Robot
 from ..nullspace import rank_tolerance, singular_values, velocity_scale
@@ -208,7 +209,7 @@ class Parametrization:
             ``(tips, J)``: (B, n + 1, 3) and (B, n, m, n).
         """
         if not self._planar_closed_form:
-            return self.robot.kinematics(q)
+            return engine.kinematics(self.robot, q)
         steps = self._lengths * np.exp(1j * np.cumsum(q, axis=-1))
         return self._planar_kinematics(np.cumsum(steps, axis=-1))
 
@@ -325,7 +326,7 @@ class Parametrization:
         """
         q, ok, points = self._solve(genes, target, warm_start, branch)
         if points is None:
-            tips, jacobians = self.robot.kinematics(q[ok])
+            tips, jacobians = engine.kinematics(self.robot, q[ok])
         else:
             tips, jacobians = self._planar_kinematics(points[ok])
         return q, ok, tips, jacobians

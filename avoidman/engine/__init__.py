@@ -1,0 +1,23 @@
+"""Engines: compiled (numba) kernels for the analysis and the GA's indices, numpy as reference."""
+
+from .dispatch import amsi_values, kinematics, potential
+from .select import (
+    ENGINE_VARIABLE,
+    ENGINES,
+    active_engine,
+    compiled,
+    numba_available,
+    use_engine,
+)
+
+__all__ = [
+    "ENGINES",
+    "ENGINE_VARIABLE",
+    "active_engine",
+    "amsi_values",
+    "compiled",
+    "kinematics",
+    "numba_available",
+    "potential",
+    "use_engine",
+]

@@ -1,0 +1,150 @@
+"""Calls into the compiled kernels: output arrays, serial or threaded drivers (imports numba)."""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+from numba import get_num_threads
+
+from .kernels import chain as _chain
+from .kernels import first as _first
+from .kernels import potential as _potential
+from .pack import packed_chain, packed_scene, unit_ball_volumes
+
+#: Fewest configurations for which the threaded drivers are used (below, one thread is faster).
+PARALLEL_MIN = 4 * _chain.CHUNK
+
+#: Names and trailing shapes (from n, m) of the analysis outputs, in kernel argument order.
+ANALYSIS_FIELDS = (
+    ("tips", lambda n, m: (n + 1, 3), float),
+    ("jacobians", lambda n, m: (n, m, n), float),
+    ("matrices", lambda n, m: (n, m, n), float),
+    ("projector", lambda n, m: (n, n), float),
+    ("sigma", lambda n, m: (n, m), float),
+    ("axes", lambda n, m: (n, m, m), float),
+    ("rank", lambda n, m: (n,), np.int64),
+    ("volume", lambda n, m: (n,), float),
+    ("ee_sigma", lambda n, m: (m,), float),
+    ("tolerance", lambda n, m: (), float),
+    ("flags", lambda n, m: (), np.int64),
+)
+
+
+def threads() -> int:
+    """Threads the compiled engine's batched drivers use (``numba.get_num_threads``)."""
+    return int(get_num_threads())
+
+
+def _run(rows, parallel, count: int, *arguments) -> None:
+    """The threaded driver for large batches, else the rows kernel on this thread."""
+    if count >= PARALLEL_MIN and get_num_threads() > 1:
+        parallel(*arguments)
+    else:
+        rows(0, count, *arguments)
+
+
+def analysis_outputs(count: int, n: int, m: int) -> dict[str, np.ndarray]:
+    """Fresh output arrays of the analysis of ``count`` configurations."""
+    return {name: np.empty((count, *shape(n, m)), dtype) for name, shape, dtype in ANALYSIS_FIELDS}
+
+
+def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, out=None):
+    """Tips, Jacobians and the whole first analysis of configurations (B, n), in one pass.
+
+    Args:
+        robot: the robot.
+        configurations: (B, n) validated, C-contiguous.
+        rtol, near_ratio: the rank rule's relative tolerance and the near-singular ratio.
+        out: output arrays from :func:`analysis_outputs` of this size to fill (else new ones).
+
+    Returns:
+        The dict of output arrays (see :data:`ANALYSIS_FIELDS`).
+    """
+    chain = packed_chain(robot)
+    count, n = configurations.shape
+    if out is None:
+        out = analysis_outputs(count, n, chain.rows.size)
+    _run(
+        _first.analyze_rows,
+        _first.analyze_parallel,
+        count,
+        configurations,
+        chain.joints,
+        chain.parent,
+        chain.offset,
+        chain.rows,
+        float(rtol),
+        float(near_ratio),
+        chain.coefficients,
+        *out.values(),
+    )
+    return out
+
+
+def kinematics(robot, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tips (B, n + 1, 3) and task Jacobians (B, n, m, n) of configurations (B, n)."""
+    chain = packed_chain(robot)
+    count, n = configurations.shape
+    tips = np.empty((count, n + 1, 3))
+    jacobians = np.empty((count, n, chain.rows.size, n))
+    _run(
+        _chain.forward_rows,
+        _chain.forward_parallel,
+        count,
+        configurations,
+        chain.joints,
+        chain.parent,
+        chain.offset,
+        chain.rows,
+        tips,
+        jacobians,
+    )
+    return tips, jacobians
+
+
+def amsi(jacobians: np.ndarray, weights, length_unit: float, strict: bool, rtol: float):
+    """¹E of Jacobian stacks (..., n, m, n), as the numpy engine's ``_amsi`` (no target mask)."""
+    batch, (m, n) = jacobians.shape[:-3], jacobians.shape[-2:]
+    flat = np.ascontiguousarray(jacobians, dtype=float).reshape(-1, n, m, n)
+    energy = np.empty(flat.shape[0])
+    weights = np.ascontiguousarray(weights, dtype=float)
+    factor = 1.0 / length_unit
+    arguments = (flat, float(rtol), _coefficients(m), weights, factor, bool(strict), energy)
+    _run(_first.amsi_rows, _first.amsi_parallel, flat.shape[0], *arguments)
+    return energy.reshape(batch)
+
+
+@cache
+def _coefficients(m: int) -> np.ndarray:
+    return unit_ball_volumes(m)
+
+
+def potential(scene, tips: np.ndarray) -> np.ndarray | None:
+    """U of arm shapes ``tips`` (..., n + 1, 2 or 3), or ``None`` for a scene with a mesh."""
+    packed = packed_scene(scene)
+    if packed is None:
+        return None
+    tips = np.asarray(tips, dtype=float)
+    batch = tips.shape[:-2]
+    flat = tips.reshape(-1, *tips.shape[-2:])
+    if flat.shape[-1] != 3:  # planar shapes: polygons ignore z
+        flat = np.concatenate([flat, np.zeros((*flat.shape[:-1], 1))], axis=-1)
+    flat = np.ascontiguousarray(flat)
+    out = np.empty(flat.shape[0])
+    _run(
+        _potential.potential_rows,
+        _potential.potential_parallel,
+        flat.shape[0],
+        flat,
+        packed.t,
+        packed.kinds,
+        packed.bounds,
+        packed.starts,
+        packed.data,
+        packed.boundaries,
+        packed.table,
+        packed.margin,
+        out,
+    )
+    return out.reshape(batch)

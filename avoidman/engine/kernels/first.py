@@ -1,0 +1,335 @@
+"""The first avoidance analysis of one configuration and of batches, compiled."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .chain import CHUNK, forward_one
+from .jacobi import jacobi_rows
+
+#: Flags of a configuration's EE Jacobian: singular (σ_min ≤ τ) and near-singular.
+SINGULAR, NEAR_SINGULAR = 1, 2
+
+
+@njit(cache=True, nogil=True)
+def ee_decomposition(ee, rtol, near_ratio, ee_sigma, u, rows, norms):  # pragma: no cover
+    """Jacobi SVD of J_n (m, n) into ``rows = diag(σ) Vᵀ``; returns (τ, flags).
+
+    .. math::
+
+        \\tau = \\mathrm{rtol} \\cdot \\max(m, n) \\cdot \\sigma_1(J_n)
+
+    (docs/theory.md §2). ``flags`` is :data:`SINGULAR` where σ_m ≤ τ, :data:`NEAR_SINGULAR`
+    where σ_m < ``near_ratio`` · σ_1, else 0.
+    """
+    m, n = ee.shape
+    for a in range(m):
+        for b in range(n):
+            rows[a, b] = ee[a, b]
+    jacobi_rows(rows, n, u, ee_sigma, norms)
+    tolerance = rtol * max(m, n) * ee_sigma[0]
+    smallest = ee_sigma[m - 1]
+    flags = 0
+    if smallest <= tolerance:
+        flags = SINGULAR
+    elif smallest < near_ratio * ee_sigma[0]:
+        flags = NEAR_SINGULAR
+    return tolerance, flags
+
+
+@njit(cache=True, nogil=True)
+def projector_from_rows(rows, ee_sigma, tolerance, projector):  # pragma: no cover
+    """L_n = I − Σ_{σ_j > τ} v_j v_jᵀ with v_j = (diag(σ) Vᵀ)_j / σ_j (docs/theory.md §3)."""
+    m, n = rows.shape
+    for a in range(n):
+        for b in range(n):
+            projector[a, b] = 1.0 if a == b else 0.0
+    for j in range(m):
+        if ee_sigma[j] > tolerance:
+            inverse2 = 1.0 / (ee_sigma[j] * ee_sigma[j])
+            for a in range(n):
+                va = rows[j, a] * inverse2
+                for b in range(n):
+                    projector[a, b] -= va * rows[j, b]
+
+
+@njit(cache=True, nogil=True)
+def null_basis(rows, ee_sigma, tolerance, basis, reflectors, betas):  # pragma: no cover
+    """An orthonormal basis N of the range of L_n in ``basis[:, :k]`` (n, n); returns k.
+
+    .. math::
+
+        L_n = N N^\\top,\\qquad N = H_1 \\cdots H_r \\begin{bmatrix} 0 \\\\ I_{n-r} \\end{bmatrix}
+
+    with H_j the Householder reflections of the QR factorisation of the kept right singular
+    vectors [v_1 … v_r] of J_n (σ_j > τ), k = n − r. Since Nᵀ has orthonormal rows,
+    ¹M_i = J_i N Nᵀ has the singular values and left singular vectors of the m × k matrix J_i N
+    (docs/theory.md §3): the kernels decompose that smaller matrix.
+    """
+    m, n = rows.shape
+    r = 0
+    for j in range(m):
+        if ee_sigma[j] > tolerance:
+            inverse = 1.0 / ee_sigma[j]
+            for a in range(n):
+                reflectors[a, r] = rows[j, a] * inverse
+            r += 1
+    for j in range(r):
+        norm = 0.0
+        for a in range(j, n):
+            norm += reflectors[a, j] * reflectors[a, j]
+        norm = math.sqrt(norm)
+        alpha = -norm if reflectors[j, j] >= 0.0 else norm
+        reflectors[j, j] -= alpha
+        length2 = 0.0
+        for a in range(j, n):
+            length2 += reflectors[a, j] * reflectors[a, j]
+        beta = 2.0 / length2 if length2 > 0.0 else 0.0
+        betas[j] = beta
+        for c in range(j + 1, r):
+            dot = 0.0
+            for a in range(j, n):
+                dot += reflectors[a, j] * reflectors[a, c]
+            dot *= beta
+            for a in range(j, n):
+                reflectors[a, c] -= dot * reflectors[a, j]
+    k = n - r
+    for c in range(k):
+        for a in range(n):
+            basis[a, c] = 1.0 if a == r + c else 0.0
+        for j in range(r - 1, -1, -1):
+            dot = 0.0
+            for a in range(j, n):
+                dot += reflectors[a, j] * basis[a, c]
+            dot *= betas[j]
+            for a in range(j, n):
+                basis[a, c] -= dot * reflectors[a, j]
+    return k
+
+
+@njit(cache=True, nogil=True)
+def link_ellipsoid(jacobian, basis, k, tolerance, u, sigma, work, norms):  # pragma: no cover
+    """Semi-axes σ (m,) with zeros at or below τ, axes U (m, m) and rank of ¹M_i = J_i N Nᵀ.
+
+    The Jacobi SVD runs on J_i N (m, k) (see :func:`null_basis`). A matrix with ‖¹M_i‖_F ≤ τ has
+    rank 0 for certain (σ_max ≤ ‖M‖_F) and is not decomposed: U = I.
+    """
+    m, n = jacobian.shape
+    used = 0  # columns past the joint that carries the tip are zero
+    for d in range(n):
+        for a in range(m):
+            if jacobian[a, d] != 0.0:
+                used = d + 1
+    frobenius = 0.0
+    for a in range(m):
+        for c in range(k):
+            total = 0.0
+            for d in range(used):
+                total += jacobian[a, d] * basis[d, c]
+            work[a, c] = total
+            frobenius += total * total
+    if not math.sqrt(frobenius) > tolerance:
+        for a in range(m):
+            sigma[a] = 0.0
+            for b in range(m):
+                u[a, b] = 1.0 if a == b else 0.0
+        return 0
+    jacobi_rows(work, k, u, sigma, norms)
+    rank = 0
+    for a in range(m):
+        if sigma[a] > tolerance:
+            rank += 1
+        else:
+            sigma[a] = 0.0
+    return rank
+
+
+@njit(cache=True, nogil=True)
+def measure(sigma, rank, coefficients, strict):  # pragma: no cover
+    """V = c_r σ_1 ⋯ σ_r (strict: c_m σ_1 ⋯ σ_m), docs/theory.md §4."""
+    m = sigma.shape[0]
+    if strict:
+        value = coefficients[m]
+        for a in range(m):
+            value *= sigma[a]
+        return value
+    if rank == 0:
+        return 0.0
+    value = coefficients[rank]
+    for a in range(rank):
+        value *= sigma[a]
+    return value
+
+
+@njit(cache=True, nogil=True)
+def analyze_rows(
+    lo,
+    hi,
+    configurations,
+    joints,
+    parent,
+    offset,
+    rows,
+    rtol,
+    near_ratio,
+    coefficients,
+    tips,
+    jacobians,
+    matrices,
+    projector,
+    sigma,
+    axes,
+    rank,
+    volume,
+    ee_sigma,
+    tolerance,
+    flags,
+):  # pragma: no cover
+    """Forward kinematics and the whole first analysis of configurations lo..hi − 1.
+
+    .. math::
+
+        {}^1M_i = J_i L_n,\\qquad
+        {}^1M_i = U_i \\operatorname{diag}(\\sigma_i) V_i^\\top,\\qquad
+        V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
+
+    (docs/theory.md §3, §4). ¹M_n = J_n L_n is stored but not decomposed (its ellipsoid is
+    "none" by definition).
+    """
+    n = configurations.shape[1]
+    m = rows.shape[0]
+    scratch = np.empty((n + 2, 18))
+    u = np.empty((m, m))
+    work = np.empty((m, n))
+    norms = np.empty(m)
+    basis = np.empty((n, n))
+    reflectors = np.empty((n, m))
+    betas = np.empty(m)
+    for b in range(lo, hi):
+        forward_one(configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], scratch)
+        J = jacobians[b]
+        tol, flag = ee_decomposition(J[n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms)
+        tolerance[b], flags[b] = tol, flag
+        P = projector[b]
+        projector_from_rows(work, ee_sigma[b], tol, P)
+        k = null_basis(work, ee_sigma[b], tol, basis, reflectors, betas)
+        for i in range(n):
+            used = min(parent[i] + 1, n)
+            for a in range(m):
+                for c in range(n):
+                    total = 0.0
+                    for d in range(used):
+                        total += J[i, a, d] * P[d, c]
+                    matrices[b, i, a, c] = total
+        for i in range(n - 1):
+            rank[b, i] = link_ellipsoid(J[i], basis, k, tol, axes[b, i], sigma[b, i], work, norms)
+            volume[b, i] = measure(sigma[b, i], rank[b, i], coefficients, False)
+        for a in range(m):
+            sigma[b, n - 1, a] = 0.0
+            for c in range(m):
+                axes[b, n - 1, a, c] = 1.0 if a == c else 0.0
+        rank[b, n - 1] = 0
+        volume[b, n - 1] = 0.0
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def analyze_parallel(
+    configurations,
+    joints,
+    parent,
+    offset,
+    rows,
+    rtol,
+    near_ratio,
+    coefficients,
+    tips,
+    jacobians,
+    matrices,
+    projector,
+    sigma,
+    axes,
+    rank,
+    volume,
+    ee_sigma,
+    tolerance,
+    flags,
+):  # pragma: no cover
+    """:func:`analyze_rows` in chunks of :data:`CHUNK` configurations over numba's threads."""
+    count = configurations.shape[0]
+    for c in prange((count + CHUNK - 1) // CHUNK):
+        analyze_rows(
+            c * CHUNK,
+            min(count, (c + 1) * CHUNK),
+            configurations,
+            joints,
+            parent,
+            offset,
+            rows,
+            rtol,
+            near_ratio,
+            coefficients,
+            tips,
+            jacobians,
+            matrices,
+            projector,
+            sigma,
+            axes,
+            rank,
+            volume,
+            ee_sigma,
+            tolerance,
+            flags,
+        )
+
+
+@njit(cache=True, nogil=True)
+def amsi_rows(
+    lo, hi, jacobians, rtol, coefficients, weights, factor, strict, energy
+):  # pragma: no cover
+    """¹E = Σ_{i<n} a_i V_i (docs/theory.md §4) of Jacobian stacks lo..hi − 1 of (B, n, m, n),
+    singular values scaled by ``factor``; only the singular values are formed (no axes kept)."""
+    n, m = jacobians.shape[1], jacobians.shape[2]
+    ee_sigma = np.empty(m)
+    u = np.empty((m, m))
+    work = np.empty((m, n))
+    norms = np.empty(m)
+    basis = np.empty((n, n))
+    reflectors = np.empty((n, m))
+    betas = np.empty(m)
+    sigma = np.empty(m)
+    for b in range(lo, hi):
+        J = jacobians[b]
+        tol, _ = ee_decomposition(J[n - 1], rtol, 0.0, ee_sigma, u, work, norms)
+        k = null_basis(work, ee_sigma, tol, basis, reflectors, betas)
+        total = 0.0
+        for i in range(n - 1):
+            if weights[i] == 0.0:
+                continue
+            rank = link_ellipsoid(J[i], basis, k, tol, u, sigma, work, norms)
+            for a in range(m):
+                sigma[a] *= factor
+            total += weights[i] * measure(sigma, rank, coefficients, strict)
+        energy[b] = total
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def amsi_parallel(
+    jacobians, rtol, coefficients, weights, factor, strict, energy
+):  # pragma: no cover
+    """:func:`amsi_rows` in chunks of :data:`CHUNK` configurations over numba's threads."""
+    count = jacobians.shape[0]
+    for c in prange((count + CHUNK - 1) // CHUNK):
+        amsi_rows(
+            c * CHUNK,
+            min(count, (c + 1) * CHUNK),
+            jacobians,
+            rtol,
+            coefficients,
+            weights,
+            factor,
+            strict,
+            energy,
+        )

@@ -1,0 +1,149 @@
+"""Robots and scenes as the flat arrays the compiled kernels read (numpy only, no numba)."""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+from math import gamma, pi
+
+import numpy as np
+
+#: Object kinds of a packed scene (the codes of :mod:`avoidman.engine.kernels.potential`).
+POLYGON, BOX, SPHERE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class PackedChain:
+    """A robot's chain for the kernels.
+
+    Attributes:
+        joints: (n, 16) per joint: placement rotation (row-major), translation, axis, revolute.
+        parent: (n,) 0-based joint carrying tip i.
+        offset: (n, 3) tip i in its parent joint's frame.
+        rows: (m,) task rows of [v; ω].
+        coefficients: (m + 1,) unit-ball volumes c_0..c_m (c_0 unused: V = 0 at rank 0).
+    """
+
+    joints: np.ndarray
+    parent: np.ndarray
+    offset: np.ndarray
+    rows: np.ndarray
+    coefficients: np.ndarray
+
+    def __repr__(self) -> str:
+        return f"PackedChain(n={self.joints.shape[0]}, m={self.rows.size})"
+
+
+@dataclass(frozen=True)
+class PackedScene:
+    """A scene of polygons, boxes and spheres for the potential kernel.
+
+    Attributes:
+        kinds: (o,) object kind codes.
+        bounds: (o, 2, 3) bounding boxes (polygons: unbounded in z).
+        starts: (o + 1,) offsets of each object's parameters in ``data``.
+        data: parameters: polygon edges (7 per edge), box centre/rotation/half-extents (15),
+            sphere centre/radius (4).
+        t: (N,) the sample fractions j / (N − 1) along each link (the scene's own).
+        boundaries: (K + 1,) layer boundaries 0, Δh, …, KΔh.
+        table: (K + 2,) a(d) by the count of boundaries below d (v_0..v_K, then 0).
+        margin: the bounding-box widening, the outer shell radius plus rounding room.
+    """
+
+    kinds: np.ndarray
+    bounds: np.ndarray
+    starts: np.ndarray
+    data: np.ndarray
+    t: np.ndarray
+    boundaries: np.ndarray
+    table: np.ndarray
+    margin: float
+
+    def __repr__(self) -> str:
+        return f"PackedScene(objects={self.kinds.size}, points_per_link={self.t.size})"
+
+
+def unit_ball_volumes(m: int) -> np.ndarray:
+    """c_r = π^{r/2} / Γ(r/2 + 1) for r = 0..m (docs/theory.md §4)."""
+    return np.array([pi ** (r / 2) / gamma(r / 2 + 1) for r in range(m + 1)])
+
+
+_chains: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_scenes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def packed_chain(robot) -> PackedChain:
+    """The robot's :class:`PackedChain` (built once per robot object)."""
+    packed = _chains.get(robot)
+    if packed is None:
+        chain = robot.chain
+        n = chain.n
+        joints = np.zeros((n, 16))
+        joints[:, :9] = chain.placement_rotation.reshape(n, 9)
+        joints[:, 9:12] = chain.placement_translation
+        joints[:, 12:15] = chain.axis
+        joints[:, 15] = chain.revolute
+        packed = PackedChain(
+            joints=joints,
+            parent=np.ascontiguousarray(chain.tip_parent, dtype=np.int64),
+            offset=np.ascontiguousarray(chain.tip_offset, dtype=float),
+            rows=np.ascontiguousarray(robot.task_rows, dtype=np.int64),
+            coefficients=unit_ball_volumes(robot.m),
+        )
+        _chains[robot] = packed
+    return packed
+
+
+def packed_scene(scene) -> PackedScene | None:
+    """The scene's :class:`PackedScene`, or ``None`` when it holds a mesh (numpy computes those)."""
+    if scene in _scenes:
+        return _scenes[scene]
+    from ..scene import Box, Polygon, Sphere
+
+    kinds, bounds, parts = [], [], []
+    packed = None
+    for obj in scene.objects:
+        if isinstance(obj, Polygon):
+            v = np.asarray(obj.vertices, dtype=float)
+            e = np.roll(v, -1, axis=0) - v
+            inverse = 1.0 / np.einsum("ij,ij->i", e, e)
+            edges = np.column_stack(
+                [
+                    v[:, 0],
+                    v[:, 1],
+                    e[:, 0],
+                    e[:, 1],
+                    e[:, 0] * inverse,
+                    e[:, 1] * inverse,
+                    np.roll(v[:, 1], -1),
+                ]
+            )
+            (lo_x, lo_y), (hi_x, hi_y) = obj.bounds
+            kinds.append(POLYGON)
+            bounds.append([[lo_x, lo_y, -np.inf], [hi_x, hi_y, np.inf]])
+            parts.append(edges.reshape(-1))
+        elif isinstance(obj, Box):
+            kinds.append(BOX)
+            bounds.append(np.asarray(obj.bounds, dtype=float))
+            parts.append(np.concatenate([obj.center, obj.rotation.reshape(-1), obj.size / 2.0]))
+        elif isinstance(obj, Sphere):
+            kinds.append(SPHERE)
+            bounds.append(np.asarray(obj.bounds, dtype=float))
+            parts.append(np.concatenate([obj.center, [obj.radius]]))
+        else:  # a mesh: coal's distances and winding numbers stay in numpy
+            break
+    else:
+        shells = scene.shells
+        reach = shells.outer_radius
+        packed = PackedScene(
+            kinds=np.array(kinds, dtype=np.int64),
+            bounds=np.ascontiguousarray(bounds, dtype=float).reshape(-1, 2, 3),
+            starts=np.concatenate([[0], np.cumsum([p.size for p in parts])]).astype(np.int64),
+            data=np.concatenate(parts).astype(float),
+            t=np.linspace(0.0, 1.0, scene.points_per_link),
+            boundaries=np.array(shells.boundaries, dtype=float),
+            table=np.append(np.asarray(shells.values, dtype=float), 0.0),
+            margin=reach * (1.0 + 1e-9) + 1e-12,
+        )
+    _scenes[scene] = packed
+    return packed

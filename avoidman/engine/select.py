@@ -1,0 +1,88 @@
+"""Which engine computes the analysis and the GA's indices: compiled (numba) or numpy."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import cache
+
+from ..errors import InputError
+
+#: Environment variable that picks the engine: ``numpy`` forces the reference engine,
+#: ``numba`` requires the compiled one, ``auto`` (or unset) takes numba when it is installed.
+ENGINE_VARIABLE = "AVOIDMAN_ENGINE"
+
+ENGINES = ("auto", "numba", "numpy")
+
+_override: list[str] = []
+
+
+def _requested() -> str:
+    if _override:
+        return _override[-1]
+    value = os.environ.get(ENGINE_VARIABLE, "auto").strip().lower() or "auto"
+    if value not in ENGINES:
+        raise InputError(
+            f"{ENGINE_VARIABLE}={value!r} is not an engine; choose one of {', '.join(ENGINES)}",
+            name=ENGINE_VARIABLE,
+        )
+    return value
+
+
+@cache
+def numba_available() -> bool:
+    """Whether numba can be imported (checked once, without importing it)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def active_engine() -> str:
+    """The engine in force: ``"numba"`` or ``"numpy"``.
+
+    ``use_engine`` (innermost first), then ``AVOIDMAN_ENGINE``, decide; ``auto`` takes numba
+    when it is installed.
+
+    Raises:
+        InputError: ``AVOIDMAN_ENGINE`` names no engine, or asks for numba where it is not
+            installed.
+    """
+    requested = _requested()
+    if requested == "numpy":
+        return "numpy"
+    if numba_available():
+        return "numba"
+    if requested == "numba":
+        raise InputError(
+            "the compiled engine needs numba, which is not installed: pip install numba "
+            f"(or set {ENGINE_VARIABLE}=numpy for the numpy engine)",
+            name=ENGINE_VARIABLE,
+        )
+    return "numpy"
+
+
+def compiled() -> bool:
+    """Whether the compiled engine is in force (see :func:`active_engine`)."""
+    return active_engine() == "numba"
+
+
+@contextmanager
+def use_engine(name: str) -> Iterator[str]:
+    """Run a block with one engine, whatever ``AVOIDMAN_ENGINE`` says.
+
+    Args:
+        name: ``"numba"``, ``"numpy"`` or ``"auto"``.
+
+    Yields:
+        The engine in force inside the block.
+
+    Raises:
+        InputError: an unknown name, or ``"numba"`` where numba is not installed.
+    """
+    if name not in ENGINES:
+        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {name!r}", name="engine")
+    _override.append(name)
+    try:
+        yield active_engine()
+    finally:
+        _override.pop()
