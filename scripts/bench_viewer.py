@@ -81,9 +81,9 @@ def main() -> None:
         for _ in range(args.repeat):
             for mode in modes:
                 results[mode].append(run_once(args.which, mode, args.duration, Path(tmp)))
-    import avoidman.viz.meshcat_viewer as mv
+    import avoidman.viz.meshcat as mv
 
-    print(f"viewer module: {mv.__file__}")
+    print(f"viewer package: {mv.__file__}")
     print(f"{args.which} demo simulation, {args.duration:g} s simulated, {args.repeat} runs each")
     base = statistics.median(r["wall"] for r in results["none"]) if "none" in results else None
     print(

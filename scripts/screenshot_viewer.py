@@ -1,9 +1,9 @@
 """Make ``docs/viewer.png``, the README screenshot of the live meshcat view.
 
-It takes the code path of ``tests/test_browser.py``: a :class:`~avoidman.viz.meshcat_viewer.Viewer`
+It takes the code path of ``tests/test_browser.py``: a :class:`~avoidman.viz.meshcat.Viewer`
 on the planar 4-link arm at q = (0.4, 0.4, 0.4, 0.4) rad (link 1 and 3 partial, link 2 complete),
-photographed by headless Chromium through :func:`~avoidman.viz.meshcat_viewer.snapshot`, and it
-checks the legend colours the same way (:func:`~avoidman.viz.meshcat_viewer.count_color_pixels`).
+photographed by headless Chromium through the tests' helper ``tests/chromium.py``
+(``snapshot``), and it checks the legend colours the same way (``count_color_pixels``).
 
     python scripts/screenshot_viewer.py [--out docs/viewer.png] [--robot planar4] [--q 0.4 ...]
 """
@@ -17,16 +17,11 @@ from pathlib import Path
 import numpy as np
 
 import avoidman as am
-from avoidman.viz.meshcat_viewer import (
-    COLOR_COMPLETE,
-    COLOR_PARTIAL,
-    LEGEND,
-    Viewer,
-    count_color_pixels,
-    snapshot,
-)
+from avoidman.viz.meshcat import COLOR_COMPLETE, COLOR_PARTIAL, LEGEND, Viewer
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from chromium import count_color_pixels, snapshot  # noqa: E402  (the tests' browser helper)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "viewer.png")
     parser.add_argument("--robot", default="planar4")
     parser.add_argument("--q", type=float, nargs="+", help="radians (default 0.4 for every joint)")
-    parser.add_argument("--scale", type=float, default=1.0, help="ellipsoid scale")
+    parser.add_argument("--scale", type=float, default=None, help="ellipsoid scale (robot default)")
     parser.add_argument("--manipulability", action="store_true")
     parser.add_argument("--html", action="store_true", help="photograph the HTML export instead")
     args = parser.parse_args(argv)

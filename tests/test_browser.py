@@ -12,16 +12,10 @@ import matplotlib.colors
 import matplotlib.image
 import numpy as np
 import pytest
+from chromium import color_mask, find_chromium, snapshot
 
 import avoidman as am
-from avoidman.viz.meshcat_viewer import (
-    COLOR_COMPLETE,
-    COLOR_PARTIAL,
-    Viewer,
-    color_mask,
-    find_chromium,
-    snapshot,
-)
+from avoidman.viz.meshcat import COLOR_COMPLETE, COLOR_PARTIAL, Viewer
 
 SIZE = (1024, 768)
 PLANAR_Q = np.full(4, 0.4)  # link 1 partial (segment), link 2 complete, link 3 partial, link 4 none

@@ -17,10 +17,10 @@ import pytest
 
 import avoidman as am
 from avoidman.cli import view as view_cli
+from avoidman.errors import ViewerError
 from avoidman.scene import Box, Polygon, PotentialShells, Scene, Sphere
-from avoidman.viz import meshcat_shapes as shapes
-from avoidman.viz import meshcat_viewer as mv
-from avoidman.viz.meshcat_viewer import Viewer, ViewerWarning
+from avoidman.viz.meshcat import WINDOW_SEGMENTS, Viewer, ViewerWarning, encoder, shapes
+from avoidman.viz.meshcat import server as server_module
 
 PLANAR_Q = np.full(4, 0.4)  # ranks 1, 2, 1, 0: partial, complete, partial, none
 PA10_Q = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.8, 0.0])
@@ -51,14 +51,14 @@ class _Counter:
 
     def __init__(self, viewer: Viewer) -> None:
         self.kinds: list[str] = []
-        conn = viewer._conn
-        store = conn._store
+        scene = viewer._conn.scene
+        store = scene.store
 
         def counting(kind, path, packed):
             self.kinds.append(kind)
             store(kind, path, packed)
 
-        conn._store = counting
+        scene.store = counting
 
     def count(self, kind: str) -> int:
         return self.kinds.count(kind)
@@ -125,7 +125,7 @@ def test_connects_to_a_running_server(planar4):
 def test_server_stops_when_its_parent_dies():
     code = (
         "import time, avoidman as am\n"
-        "from avoidman.viz.meshcat_viewer import Viewer\n"
+        "from avoidman.viz.meshcat import Viewer\n"
         "v = Viewer(am.load_robot('planar4'), quiet=True)\n"
         "print(v.server_process.pid, flush=True)\n"
         "time.sleep(60)\n"
@@ -203,9 +203,9 @@ def test_external_server_lost_mid_run_warns_after_the_timeout(planar4):
 
 def test_server_that_cannot_start_warns_once(planar4, monkeypatch):
     def broken(*args, **kwargs):
-        raise RuntimeError("no server today")
+        raise ViewerError("no server today")
 
-    monkeypatch.setattr(mv, "start_server", broken)
+    monkeypatch.setattr(server_module, "start_server", broken)
     with pytest.warns(ViewerWarning, match="no server today"):
         viewer = Viewer(planar4, quiet=True)
     with warnings.catch_warnings():
@@ -253,7 +253,8 @@ def test_planar_ellipses_are_flat_discs_in_z0(planar4):
         assert matrix[2, 3] == pytest.approx(0.0, abs=1e-12)
         np.testing.assert_allclose(matrix[:3, 2], [0.0, 0.0, viewer.thickness], atol=1e-12)
         lengths = np.linalg.norm(matrix[:2, :2], axis=0)
-        expected = np.where(a.singular_values[i] > 0, a.singular_values[i], viewer.thickness)
+        sigma = viewer.ellipsoid_scale * a.singular_values[i]
+        expected = np.where(sigma > 0, sigma, viewer.thickness)
         np.testing.assert_allclose(lengths, expected, atol=1e-12)
         np.testing.assert_allclose(matrix[:2, :2] / lengths, a.axes[i], atol=1e-12)
     assert not viewer.node_visible("avoidance/link_4/complete")
@@ -268,7 +269,7 @@ def test_manipulability_ellipsoids_follow_the_jacobians(planar4):
     jacobians = planar4.jacobians(PLANAR_Q)
     for i in range(planar4.n):
         matrix = viewer.node_transform(f"manipulability/link_{i + 1}")
-        sigma = np.linalg.svd(jacobians[i], compute_uv=False)
+        sigma = viewer.ellipsoid_scale * np.linalg.svd(jacobians[i], compute_uv=False)
         expected = np.maximum(sigma, viewer.thickness)
         np.testing.assert_allclose(np.linalg.norm(matrix[:2, :2], axis=0), expected, atol=1e-9)
 
@@ -385,7 +386,7 @@ def test_window_and_ghosts_are_drawn_with_the_next_frame(planar4):
     assert viewer.node_transform("window/seg_0") is None  # staged, not sent
     viewer.display(PLANAR_Q, force=True)
     first = viewer.node_transform("window/seg_0")
-    last = viewer.node_transform(f"window/seg_{mv.WINDOW_SEGMENTS - 1}")
+    last = viewer.node_transform(f"window/seg_{WINDOW_SEGMENTS - 1}")
     np.testing.assert_allclose(first[:3, :3] @ [0, -0.5, 0] + first[:3, 3], [0.85, 2.15, 0])
     np.testing.assert_allclose(last[:3, :3] @ [0, 0.5, 0] + last[:3, 3], [1.0, 1.5, 0])
     tips = planar4.tip_positions(PLANAR_Q + 0.2)
@@ -505,7 +506,7 @@ def test_tasks_with_orientation_rows_show_the_position_ellipsoid():
     viewer = Viewer(robot, live=False)
     viewer.display(q, a, force=True)
     position_part = a.M[1][:2]  # rows x, y of ¹M_2
-    sigma = np.linalg.svd(position_part, compute_uv=False)
+    sigma = viewer.ellipsoid_scale * np.linalg.svd(position_part, compute_uv=False)
     matrix = viewer.node_transform("avoidance/link_2")
     np.testing.assert_allclose(np.linalg.norm(matrix[:2, :2], axis=0), sigma, atol=1e-9)
     assert viewer.node_visible("avoidance/link_2/partial")  # coloured by the full task's kind
@@ -609,7 +610,7 @@ def test_display_never_waits_for_a_slow_server_and_the_last_frame_arrives(planar
         assert viewer.live and viewer.flush(timeout=30)
         received = server.transforms()
         local = [r for r in ("avoidance/link_2", "window/seg_0", "ghosts/1/link_3")]
-        local += [p for p in viewer._sent_transforms if p.startswith("robot/")][:2]
+        local += [p for p in viewer._delta.sent if p.startswith("robot/")][:2]
         for relative in local:
             np.testing.assert_array_equal(
                 received[f"/meshcat/{relative}"], viewer.node_transform(relative)
@@ -701,7 +702,7 @@ def test_a_server_of_ours_ends_up_with_the_local_scene(planar4):
 def test_no_sender_thread_outlives_the_interpreter():
     code = (
         "import threading, numpy as np, avoidman as am\n"
-        "from avoidman.viz.meshcat_viewer import Viewer\n"
+        "from avoidman.viz.meshcat import Viewer\n"
         "v = Viewer(am.load_robot('planar4'), quiet=True)\n"
         "v.display(np.full(4, 0.4), force=True)\n"
         "names = [t.name for t in threading.enumerate()]\n"
@@ -824,7 +825,7 @@ def test_fast_packing_matches_umsgpack(planar4):
     rng = np.random.default_rng(0)
     matrices = rng.normal(size=(4, 4, 4))
     paths = ["/meshcat/a", "/meshcat/" + "b" * 40, "/meshcat/" + "c" * 300, "/meshcat/é/x"]
-    for path, packed in zip(paths, mv._pack_transforms(paths, matrices), strict=True):
+    for path, packed in zip(paths, encoder.pack_transforms(paths, matrices), strict=True):
         command = SetTransform(matrices[paths.index(path)], MeshcatPath(tuple(path.split("/")[1:])))
         assert packed == umsgpack.packb(command.lower())
     viewer = Viewer(planar4, live=False)
@@ -840,7 +841,7 @@ def test_fast_packing_matches_umsgpack(planar4):
     animation.clips[MeshcatPath(("meshcat", "extra"))] = clip
     for play, repetitions in ((True, 1), (False, 70000)):
         command = SetAnimation(animation, play=play, repetitions=repetitions)
-        assert mv._pack_set_animation(command) == umsgpack.packb(command.lower())
+        assert encoder.pack_set_animation(command) == umsgpack.packb(command.lower())
 
 
 def test_batched_segments_and_decomposition_match_the_single_ones():

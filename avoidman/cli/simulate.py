@@ -82,7 +82,7 @@ def run_scenario(scenario, controller, args, viewer=None):
 
 def scenario_viewer(scenario, live: bool):
     """A meshcat viewer with the scene and the whole path; headless (HTML only) when not live."""
-    from ..viz.meshcat_viewer import Viewer
+    from ..viz.meshcat import Viewer
 
     scale = 1.0 if scenario.robot.planar_lengths is not None else 3.0
     viewer = Viewer(scenario.robot, live=live, ellipsoid_scale=scale, quiet=not live)

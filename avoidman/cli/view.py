@@ -75,7 +75,7 @@ def parse_q(values: list[str], n: int, degrees: bool) -> np.ndarray:
 
 def run(args) -> int:
     from ..kinematics import load_robot
-    from ..viz.meshcat_viewer import Viewer
+    from ..viz.meshcat import Viewer
 
     if args.hold is not None and (not math.isfinite(args.hold) or args.hold < 0):
         raise ValueError(f"--hold must be a number of seconds >= 0, got {args.hold}")
