@@ -169,6 +169,12 @@ def test_limits_come_from_the_urdf():
         (lambda: am.load_robot("planar"), InputError, ["lengths"]),
         (lambda: am.load_robot("planar", lengths=[1, -1, 1]), ValueError, ["-1"]),
         (lambda: am.load_robot("planar", lengths=[1] * 1000), ResourceLimitError, ["1000", "200"]),
+        (
+            lambda: am.load_robot("planar", lengths=[1e300, 1, 1]),
+            InputError,
+            ["link length 1", "1e+300"],
+        ),
+        (lambda: am.load_robot("planar", lengths=[[1, 1]]), InputError, ["lengths", "shape"]),
         (lambda: am.load_robot(3.5), InputError, ["robot name", "3.5"]),
         (
             lambda: am.analyze(am.load_robot("planar", lengths=[1, 1], task="xy+rz"), [0, 1]),
@@ -215,6 +221,8 @@ def test_floating_base_is_refused(tmp_path):
         ([0.0, 1.0], ["shape (4,)", "(2,)"]),
         ([0.0, np.nan, 0.0, 0.0], ["finite", "nan"]),
         ("abc", ["numbers"]),
+        (np.array([0.0, 1j, 0.0, 0.0]), ["real", "complex"]),
+        ([0.0, 0.0, 0.0, 1 + 0j], ["real", "complex"]),
     ],
 )
 def test_bad_configurations_get_clear_errors(q, words):

@@ -14,7 +14,7 @@ from ..errors import FrameNotFound, InputError, ResourceLimitError, RobotLoadErr
 from .chain import joint_axis
 from .planar_urdf import planar_urdf
 from .robot import Robot
-from .tasks import TASK_ROWS
+from .tasks import task_rows
 from .urdf_validation import UrdfTree, read_urdf, validate_urdf
 from .zoo import ZOO, example_robot_data_file, example_robot_data_names
 
@@ -76,10 +76,8 @@ def load_robot(
         FrameNotFound: an ``ee_frame`` or tip frame the model does not have.
         InputError: an unknown task, bad lengths, base pose or tip frame count.
     """
-    if task is not None and task not in TASK_ROWS:
-        raise InputError(
-            f"unknown task {task!r}; choose one of {', '.join(TASK_ROWS)}", name="task"
-        )
+    if task is not None:
+        task_rows(task)
     base = base_pose(base_yaw_deg, base_position)
     return _load(name, lengths, task, ee_frame, tip_frames, package_dirs, load_geometry, base)
 

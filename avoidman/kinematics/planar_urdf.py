@@ -10,7 +10,8 @@ import numpy as np
 import yourdfpy
 from lxml import etree
 
-from .._validation import as_float_array
+from .._validation import check_positive, finite_array, shown
+from ..errors import InputError
 
 __all__ = ["planar_urdf", "write_planar_urdf"]
 
@@ -26,35 +27,30 @@ _JOINT_COLOR = (0.25, 0.25, 0.25, 1.0)
 _BASE_COLOR = (0.5, 0.5, 0.5, 1.0)
 
 
+#: Longest link accepted, metres (longer ones are a unit mistake; their products overflow).
+MAX_LINK_LENGTH = 1e6
+
+
 def _validate_lengths(lengths: Sequence[float]) -> np.ndarray:
-    """Return the link lengths as a float array or raise ``ValueError``."""
-    arr = as_float_array(lengths, "lengths", "a 1-D sequence of finite positive numbers")
-    if arr.ndim != 1:
-        raise ValueError(
-            f"lengths must be a 1-D sequence of finite positive numbers, "
-            f"got {lengths!r} with shape {arr.shape}"
-        )
+    """The link lengths as a 1-D float array of at least two finite positive numbers.
+
+    Raises:
+        InputError: anything else (the message names the link).
+    """
+    arr = finite_array(lengths, "lengths", shape=(None,))
     if arr.size < 2:
-        raise ValueError(
-            f"a planar arm needs at least 2 links, got {arr.size} length(s): {lengths!r}"
+        raise InputError(
+            f"a planar arm needs at least 2 links, got {arr.size} length(s): {lengths!r}",
+            name="lengths",
         )
     for k, value in enumerate(arr, start=1):
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(
-                f"link length {k} must be a finite positive number, got {float(value)!r} "
-                f"(lengths={lengths!r})"
+        if not 0.0 < value <= MAX_LINK_LENGTH:
+            raise InputError(
+                f"link length {k} must be a positive number of metres up to "
+                f"{MAX_LINK_LENGTH:g}, got {float(value)!r} (lengths={shown(lengths)})",
+                name="lengths",
             )
     return arr
-
-
-def _positive_finite(value: float, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be a finite positive number, got {value!r}") from exc
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError(f"{what} must be a finite positive number, got {value!r}")
-    return number
 
 
 def _origin(xyz: Sequence[float] = (0.0, 0.0, 0.0), pitch: float = 0.0) -> np.ndarray:
@@ -158,16 +154,17 @@ def planar_urdf(
         The URDF document as a string (UTF-8 XML with declaration, pretty-printed).
 
     Raises:
-        ValueError: If ``lengths`` is not a 1-D sequence of at least two finite positive numbers,
-            if ``radius`` or ``velocity_limit`` is not finite and positive, or if ``name`` is empty.
+        InputError: If ``lengths`` is not a 1-D sequence of at least two finite positive numbers
+            up to :data:`MAX_LINK_LENGTH`, if ``radius`` or ``velocity_limit`` is not finite and
+            positive, or if ``name`` is empty.
     """
     arr = _validate_lengths(lengths)
     if not isinstance(name, str) or not name:
-        raise ValueError(f"name must be a non-empty string, got {name!r}")
+        raise InputError(f"name must be a non-empty string, got {name!r}", name="name")
     if radius is None:
         radius = 0.03 * float(arr.max())
-    radius = _positive_finite(radius, "radius")
-    velocity_limit = _positive_finite(velocity_limit, "velocity_limit")
+    radius = check_positive(radius, "radius", "metres")
+    velocity_limit = check_positive(velocity_limit, "velocity_limit", "rad/s")
     ls = [float(x) for x in arr]
     n = len(ls)
 
@@ -258,7 +255,7 @@ def write_planar_urdf(
         The path written, as a :class:`pathlib.Path`.
 
     Raises:
-        ValueError: If the arguments are invalid (see :func:`planar_urdf`).
+        InputError: If the arguments are invalid (see :func:`planar_urdf`).
     """
     text = planar_urdf(lengths, name=name, radius=radius, velocity_limit=velocity_limit)
     out = pathlib.Path(path)

@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .._validation import check_configuration
+from .._validation import check_configuration, check_count, check_seed
+from ..errors import InputError
 from .chain import SerialChain
 from .tasks import task_rows
+
+#: Most configurations :meth:`Robot.random_configurations` draws in one call.
+MAX_RANDOM_CONFIGURATIONS = 10_000_000
 
 
 class Robot:
@@ -86,9 +90,9 @@ class Robot:
         return self.n - self.m
 
     def require_redundant(self) -> None:
-        """Raise ``ValueError`` unless the arm is redundant for its task (m < n)."""
+        """Raise :class:`~avoidman.errors.InputError` unless the arm is redundant (m < n)."""
         if self.m >= self.n:
-            raise ValueError(
+            raise InputError(
                 f"{self.name}: the task {self.task!r} has m = {self.m} rows but the chain has "
                 f"only n = {self.n} joints; avoidance needs a redundant arm (m < n)"
             )
@@ -195,10 +199,10 @@ class Robot:
         """The EE's task coordinates r (m,) for position tasks (the EE position rows).
 
         Raises:
-            ValueError: the task has orientation rows, which have no position coordinates.
+            InputError: the task has orientation rows, which have no position coordinates.
         """
         if np.any(self.task_rows > 2):
-            raise ValueError(f"task {self.task!r} has orientation rows; use ee_position()")
+            raise InputError(f"task {self.task!r} has orientation rows; use ee_position()")
         return self.ee_position(q)[..., self.task_rows]
 
     # ----------------------------------------------------------------- conversions
@@ -240,10 +244,11 @@ class Robot:
         Returns:
             Array (count, n).
         """
-        rng = np.random.default_rng(seed)
+        count = check_count(count, "count", limit=MAX_RANDOM_CONFIGURATIONS)
+        rng = np.random.default_rng(check_seed(seed, optional=False))
         lower = np.where(np.isfinite(self.lower), self.lower, -np.pi)
         upper = np.where(np.isfinite(self.upper), self.upper, np.pi)
-        return rng.uniform(lower, upper, size=(int(count), self.n))
+        return rng.uniform(lower, upper, size=(count, self.n))
 
     def clip_to_limits(self, q: np.ndarray) -> np.ndarray:
         """``q`` clipped into [lower, upper] joint by joint."""

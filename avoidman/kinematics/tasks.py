@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+
 #: Rows of the 6-D spatial velocity ``[vx, vy, vz, ωx, ωy, ωz]`` (LOCAL_WORLD_ALIGNED) per task.
 TASK_ROWS: dict[str, tuple[int, ...]] = {
     "xy": (0, 1),
@@ -24,8 +26,10 @@ def task_rows(task: str) -> np.ndarray:
         Integer array of the m selected rows of ``[v; ω]``.
 
     Raises:
-        ValueError: unknown task name (the message lists the choices).
+        InputError: unknown task name (the message lists the choices).
     """
-    if task not in TASK_ROWS:
-        raise ValueError(f"unknown task {task!r}; choose one of {', '.join(TASK_ROWS)}")
+    if not isinstance(task, str) or task not in TASK_ROWS:
+        raise InputError(
+            f"unknown task {task!r}; choose one of {', '.join(TASK_ROWS)}", name="task"
+        )
     return np.array(TASK_ROWS[task], dtype=int)
