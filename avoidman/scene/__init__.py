@@ -1,6 +1,16 @@
-"""Working objects, potential shells, points along links and the collision test."""
+"""Working objects, potential shells, points along links, collisions, and moving objects."""
 
+from avoidman.scene.dynamic import DynamicScene, MovingObject
 from avoidman.scene.link_points import points_along_links
+from avoidman.scene.motion import (
+    ConstantVelocity,
+    FunctionMotion,
+    Motion,
+    Pose,
+    Stationary,
+    Twist,
+    Waypoints,
+)
 from avoidman.scene.polygon import Polygon
 from avoidman.scene.scene import Collision, Scene
 from avoidman.scene.shapes import Box, Mesh, Sphere
@@ -9,10 +19,19 @@ from avoidman.scene.shells import PotentialShells
 __all__ = [
     "Box",
     "Collision",
+    "ConstantVelocity",
+    "DynamicScene",
+    "FunctionMotion",
     "Mesh",
+    "Motion",
+    "MovingObject",
     "Polygon",
+    "Pose",
     "PotentialShells",
     "Scene",
     "Sphere",
+    "Stationary",
+    "Twist",
+    "Waypoints",
     "points_along_links",
 ]

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 
 from .._validation import as_float_array, check_finite
+from ..errors import InputError
 
 
 def as_finite_array(value: object, name: str) -> np.ndarray:
@@ -42,3 +46,25 @@ def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.nd
         expected = " or ".join(f"(..., {d})" for d in dims)
         raise ValueError(f"{name} must have shape {expected}, got {arr.shape}")
     return arr
+
+
+def check_time(t: object, name: str = "t") -> float:
+    """A finite time in seconds as a float.
+
+    Raises:
+        InputError: If ``t`` is not a real number or not finite.
+    """
+    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(float(t)):
+        raise InputError(f"must be a finite number of seconds, got {t!r}", name=name)
+    return float(t)
+
+
+def reference_point(obj) -> np.ndarray:
+    """The reference point of a working object: its bounding box's centre (docs/theory.md §8).
+
+    Returns:
+        Shape ``(3,)``; z = 0 for a polygon.
+    """
+    lo, hi = obj.bounds
+    c = (np.asarray(lo) + np.asarray(hi)) / 2.0
+    return c if c.size == 3 else np.array([c[0], c[1], 0.0])

@@ -78,10 +78,14 @@ class Polygon:
         if area < 0.0:
             v = v[::-1].copy()
             area = -area
+        self._setup(v, name, float(area))
+
+    def _setup(self, v: np.ndarray, name: str, area: float) -> None:
+        """Store trusted counter-clockwise vertices and the per-edge constants."""
         v.setflags(write=False)
         self._vertices = v
         self._name = name
-        self._area = float(area)
+        self._area = area
         self._bounds = np.stack([v.min(axis=0), v.max(axis=0)])
         self._bounds.setflags(write=False)
         e = np.roll(v, -1, axis=0) - v
@@ -94,6 +98,13 @@ class Polygon:
         self._ey = e[:, 1].tolist()
         self._fx = (e[:, 0] * inv_len2).tolist()
         self._fy = (e[:, 1] * inv_len2).tolist()
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Polygon:
+        """The polygon under the rigid map x -> R x + b (R about z, trusted): no re-validation,
+        as a rigid motion keeps a simple counter-clockwise polygon simple and counter-clockwise."""
+        moved = object.__new__(Polygon)
+        moved._setup(self._vertices @ rotation[:2, :2].T + offset[:2], self._name, self._area)
+        return moved
 
     @property
     def name(self) -> str:

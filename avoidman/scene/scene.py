@@ -8,8 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from avoidman.scene._validate import as_points
+from avoidman.scene._validate import as_points, check_time, reference_point
 from avoidman.scene.link_points import _points_along_links
+from avoidman.scene.motion import Twist
 from avoidman.scene.polygon import Polygon
 from avoidman.scene.shapes import Box, Mesh, Sphere
 from avoidman.scene.shells import PotentialShells
@@ -51,6 +52,12 @@ class Collision:
             f"Collision(link={self.link}, point_index={self.point_index}, position=({pos}), "
             f"object_name={self.object_name!r}, depth={self.depth:.6g})"
         )
+
+
+def still_twist(obj) -> Twist:
+    """The zero twist of an object, about its reference point (docs/theory.md §8)."""
+    zero = np.zeros(3)
+    return Twist(zero, zero, reference_point(obj))
 
 
 class Scene:
@@ -116,11 +123,21 @@ class Scene:
             or int(points_per_link) < 2
         ):
             raise ValueError(f"points_per_link must be an integer >= 2, got {points_per_link!r}")
+        self._setup(objs, shells, int(points_per_link), all(isinstance(o, Polygon) for o in objs))
+
+    def _setup(self, objs, shells: PotentialShells, points_per_link: int, planar: bool) -> None:
         self._objects = objs
         self._shells = shells
-        self._points_per_link = int(points_per_link)
-        self._t = np.linspace(0.0, 1.0, self._points_per_link)[:, None]
-        self._planar = all(isinstance(o, Polygon) for o in objs)
+        self._points_per_link = points_per_link
+        self._t = np.linspace(0.0, 1.0, points_per_link)[:, None]
+        self._planar = planar
+
+    @classmethod
+    def _of(cls, objs: tuple, shells: PotentialShells, points_per_link: int, planar: bool) -> Scene:
+        """A scene of trusted objects, possibly none (what a camera sees, a world at time t)."""
+        scene = object.__new__(cls)
+        scene._setup(objs, shells, points_per_link, planar)
+        return scene
 
     @property
     def objects(self) -> tuple[WorkingObject, ...]:
@@ -141,6 +158,42 @@ class Scene:
     def planar(self) -> bool:
         """True when every object is a Polygon (a scene for a planar arm in z = 0)."""
         return self._planar
+
+    @property
+    def moving(self) -> bool:
+        """False: nothing in a static scene moves, appears or vanishes (docs/theory.md §8)."""
+        return False
+
+    def at(self, t: float) -> Scene:
+        """The scene at time t: a static scene is the same at every time, so itself.
+
+        Args:
+            t: Time in seconds, finite.
+
+        Returns:
+            This scene.
+
+        Raises:
+            InputError: ``t`` is not a finite number.
+        """
+        check_time(t)
+        return self
+
+    def velocity_at(self, t: float) -> tuple[Twist, ...]:
+        """The twists of the objects at time t: every object of a static scene stands still.
+
+        Args:
+            t: Time in seconds, finite.
+
+        Returns:
+            One zero :class:`~avoidman.scene.motion.Twist` per object, in object order, about
+            its reference point (docs/theory.md §8).
+
+        Raises:
+            InputError: ``t`` is not a finite number.
+        """
+        check_time(t)
+        return tuple(still_twist(o) for o in self._objects)
 
     # -- boundary -------------------------------------------------------------------------------
 

@@ -132,12 +132,25 @@ class Box(_Shape3D):
                     f"got R^T R - I up to {err:.3g} and det R = {np.linalg.det(r):.6g}"
                 )
             r = r.copy()
+        self._setup(r)
+
+    def _setup(self, r: np.ndarray) -> None:
         r.setflags(write=False)
         self._rotation = r
         self._half = self._size / 2.0
         reach = np.abs(r) @ self._half
         self._bounds = np.stack([self._center - reach, self._center + reach])
         self._bounds.setflags(write=False)
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Box:
+        """The box under the rigid map x -> R x + b (trusted, not re-validated)."""
+        moved = object.__new__(Box)
+        moved._name = self._name
+        moved._size = self._size
+        moved._center = rotation @ self._center + offset
+        moved._center.setflags(write=False)
+        moved._setup(rotation @ self._rotation)
+        return moved
 
     @property
     def center(self) -> np.ndarray:
@@ -201,8 +214,21 @@ class Sphere(_Shape3D):
         if r.shape != () or float(r) <= 0.0:
             raise ValueError(f"radius must be a positive number, got {radius!r}")
         self._radius = float(r)
+        self._setup()
+
+    def _setup(self) -> None:
         self._bounds = np.stack([self._center - self._radius, self._center + self._radius])
         self._bounds.setflags(write=False)
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Sphere:
+        """The sphere under the rigid map x -> R x + b (trusted, not re-validated)."""
+        moved = object.__new__(Sphere)
+        moved._name = self._name
+        moved._radius = self._radius
+        moved._center = rotation @ self._center + offset
+        moved._center.setflags(write=False)
+        moved._setup()
+        return moved
 
     @property
     def center(self) -> np.ndarray:
@@ -310,10 +336,13 @@ class Mesh(_Shape3D):
         self._vertices = v
         self._triangles = tri
         self._volume = volume
-        used = v[np.unique(tri)]
-        self._bounds = np.stack([used.min(axis=0), used.max(axis=0)])
+        # the mesh as given is the body frame; a moved copy keeps it and its BVH model and
+        # places them (world x = R x_body + p); the queries are mapped into the body frame
+        self._placement: tuple[np.ndarray, np.ndarray] | None = None
+        self._used = np.unique(tri)
+        self._bounds = np.stack([v[self._used].min(axis=0), v[self._used].max(axis=0)])
         self._bounds.setflags(write=False)
-        self._corners = v[tri]  # (t, 3, 3)
+        self._corners = v[tri]  # (t, 3, 3), body frame
         model = coal.BVHModelOBBRSS()
         model.beginModel(len(tri), len(v))
         model.addVertices(np.array(v))
@@ -322,11 +351,36 @@ class Mesh(_Shape3D):
         self._model = model
         self._point = coal.Sphere(0.0)
         self._compute = coal.ComputeDistance(self._model, self._point)
+        self._body_bounds = self._bounds
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Mesh:
+        """The mesh under the rigid map x -> R x + b (trusted): the same body-frame geometry and
+        BVH model, placed by the composition of that map with this mesh's placement."""
+        moved = object.__new__(Mesh)
+        moved.__dict__.update(self.__dict__)
+        r0, p0 = self._placement if self._placement is not None else (np.eye(3), np.zeros(3))
+        r, p = rotation @ r0, rotation @ p0 + offset
+        moved._placement = (r, p)
+        world = self._vertices[self._used] @ r.T + p
+        moved._bounds = np.stack([world.min(axis=0), world.max(axis=0)])
+        moved._bounds.setflags(write=False)
+        return moved
+
+    def _to_body(self, points: np.ndarray) -> np.ndarray:
+        if self._placement is None:
+            return points
+        r, p = self._placement
+        return (points - p) @ r
 
     @property
     def vertices(self) -> np.ndarray:
-        """Vertices, shape ``(v, 3)``."""
-        return self._vertices
+        """Vertices in the world frame, shape ``(v, 3)``."""
+        if self._placement is None:
+            return self._vertices
+        r, p = self._placement
+        world = self._vertices @ r.T + p
+        world.setflags(write=False)
+        return world
 
     @property
     def triangles(self) -> np.ndarray:
@@ -342,9 +396,13 @@ class Mesh(_Shape3D):
         """The coal geometry and its placement in the world frame (the identity).
 
         Returns:
-            ``(coal.BVHModelOBBRSS, coal.Transform3s())``.
+            ``(coal.BVHModelOBBRSS, coal.Transform3s(R, p))``, the identity unless the mesh was
+            moved.
         """
-        return self._model, coal.Transform3s()
+        if self._placement is None:
+            return self._model, coal.Transform3s()
+        r, p = self._placement
+        return self._model, coal.Transform3s(np.array(r), np.array(p))
 
     def winding_number(self, points: object) -> np.ndarray:
         r"""Generalized winding number :math:`w(x)` of the surface around points.
@@ -359,7 +417,7 @@ class Mesh(_Shape3D):
             ValueError: If the points have the wrong shape or are not finite.
         """
         pts = as_points(points, "points", dims=(3,))
-        return self._winding(pts.reshape(-1, 3)).reshape(pts.shape[:-1])
+        return self._winding(self._to_body(pts.reshape(-1, 3))).reshape(pts.shape[:-1])
 
     def _unsigned_distance(self, points: np.ndarray) -> np.ndarray:
         out = np.empty(len(points))
@@ -391,8 +449,9 @@ class Mesh(_Shape3D):
         return out
 
     def _signed_distance(self, points: np.ndarray) -> np.ndarray:
+        points = self._to_body(points)
         d = self._unsigned_distance(points)
-        lo, hi = self._bounds
+        lo, hi = self._body_bounds
         boxed = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1) & (d > 0.0))
         if boxed.size:
             inside = boxed[self._winding(points[boxed]) > 0.5]

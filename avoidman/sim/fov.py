@@ -1,0 +1,203 @@
+"""The camera's field of view: which working objects it sees at time t (docs/theory.md §8)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ..errors import InputError
+
+#: Chords of the visible path shorter than this (m) are not bisected further: the remaining error.
+TOLERANCE = 1e-6
+#: Evenly spaced samples of the visible path (the path's own corners are added).
+SAMPLES = 16
+
+
+def _radius(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"must be a number of metres, got {value!r}", name=name)
+    radius = float(value)
+    if not math.isfinite(radius) or radius < 0.0:
+        raise InputError(f"must be a finite number of metres >= 0, got {value!r}", name=name)
+    return radius
+
+
+def _embed(points: np.ndarray) -> np.ndarray:
+    """Path points as 3-D points (a planar path lies in z = 0)."""
+    if points.shape[-1] == 3:
+        return points
+    return np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
+
+
+def _object_distance(obj, points: np.ndarray) -> np.ndarray:
+    """dist(x, O) = max(d_O(x), 0) for trusted points (k, 3)."""
+    return np.maximum(obj._signed_distance(points), 0.0)
+
+
+def _box_gap(obj, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Distance between the object's bounding box and the box [lo, hi] (a lower bound of
+    the distance between the object and anything inside [lo, hi])."""
+    olo, ohi = obj.bounds
+    d = olo.size
+    gap = np.maximum(0.0, np.maximum(olo - hi[:d], lo[:d] - ohi))
+    return float(np.sqrt(gap @ gap))
+
+
+class PathFieldOfView:
+    r"""A camera moving with the EE: every point within ρ of the visible path (docs/theory.md §8).
+
+    .. math::
+
+        F(t) = \{\, x : \operatorname{dist}(x, \Gamma(t)) \le \rho \,\},\qquad
+        \Gamma(t) = r_d([t, t + T])
+
+    An object O is visible at t when :math:`\min_{s \in \Gamma(t)} \operatorname{dist}(s, O)
+    \le \rho`. Γ(t) is the polyline through r_d at ``SAMPLES`` evenly spaced times of the window
+    and at the path's own corner times in it (``corner_times``, exact for polylines). On a chord
+    [a, b] of length L, :math:`f(s) = \max(d_O(s), 0)` is 1-Lipschitz, so
+    :math:`\min_{[a, b]} f \ge (f(a) + f(b) - L)/2`: a chord whose bound exceeds ρ holds no
+    visible point; the others are bisected (their midpoints evaluated) until one point is within
+    ρ or every undecided chord is shorter than ``TOLERANCE`` (then the object is taken as unseen:
+    its distance exceeds ρ − ``TOLERANCE`` / 2).
+
+    Args:
+        radius: ρ in metres, >= 0.
+        horizon: T in seconds; ``None`` (default): the camera window's horizon.
+
+    Raises:
+        InputError: a negative or non-finite radius or horizon.
+    """
+
+    def __init__(self, radius: float, horizon: float | None = None) -> None:
+        self.radius = _radius(radius, "fov_radius")
+        self.horizon = None if horizon is None else _radius(horizon, "fov horizon")
+
+    def __repr__(self) -> str:
+        horizon = "window" if self.horizon is None else f"{self.horizon:g} s"
+        return f"PathFieldOfView(radius={self.radius:g} m, horizon={horizon})"
+
+    def path_points(self, path, t: float, horizon: float) -> np.ndarray:
+        """The vertices of Γ(t), shape (k, 3) (a planar path in z = 0)."""
+        span = horizon if self.horizon is None else self.horizon
+        end = min(t + span, float(path.duration)) if span > 0 else t
+        if end <= t:
+            return _embed(np.atleast_2d(path.position(t)))
+        times = np.linspace(t, end, SAMPLES)
+        corners = getattr(path, "corner_times", None)
+        if corners is not None:
+            corners = np.asarray(corners, dtype=float)
+            inside = corners[(corners > t) & (corners < end)]
+            if inside.size:
+                times = np.union1d(times, inside)
+        return _embed(np.atleast_2d(path.position(times)))
+
+    def visible(self, scene, path, t: float, horizon: float) -> np.ndarray:
+        """Which objects of ``scene`` (a scene at time t) the camera sees at t.
+
+        Args:
+            scene: a :class:`~avoidman.scene.Scene` (the world at t). path: the desired path.
+            t: the present time. horizon: the camera window's horizon (s).
+
+        Returns:
+            A boolean array, one entry per object of ``scene``.
+        """
+        points = self.path_points(path, t, horizon)
+        lo, hi = points.min(axis=0) - self.radius, points.max(axis=0) + self.radius
+        out = np.zeros(len(scene.objects), dtype=bool)
+        for k, obj in enumerate(scene.objects):
+            if _box_gap(obj, lo, hi) > 0.0:
+                continue
+            out[k] = _within(obj, points, self.radius)
+        return out
+
+
+def _within(obj, points: np.ndarray, radius: float) -> bool:
+    """Whether dist(Γ, O) <= radius for the polyline Γ through ``points`` (class docstring)."""
+    f = _object_distance(obj, points)
+    if f.min() <= radius:
+        return True
+    if len(points) < 2:
+        return False
+    a, b, fa, fb = points[:-1], points[1:], f[:-1], f[1:]
+    while True:
+        length = np.linalg.norm(b - a, axis=1)
+        keep = (fa + fb - length) / 2.0 <= radius
+        if not keep.any():
+            return False
+        a, b, fa, fb, length = a[keep], b[keep], fa[keep], fb[keep], length[keep]
+        if length.max() < TOLERANCE:
+            return False
+        mid = (a + b) / 2.0
+        fm = _object_distance(obj, mid)
+        if fm.min() <= radius:
+            return True
+        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+        fa, fb = np.concatenate([fa, fm]), np.concatenate([fm, fb])
+
+
+class SensorRegion:
+    r"""A fixed sensor region, the ball B(c, ρ): an object is seen when it meets the ball.
+
+    .. math::
+
+        O \cap B(c, \rho) \ne \emptyset \iff \max(d_O(c), 0) \le \rho
+
+    (docs/theory.md §8). For a planar scene the ball is a disc in z = 0.
+
+    Args:
+        center: c, 2 or 3 coordinates (m).
+        radius: ρ (m), >= 0.
+
+    Raises:
+        InputError: a centre of the wrong shape or not finite, a negative radius.
+    """
+
+    def __init__(self, center, radius: float) -> None:
+        c = np.asarray(center, dtype=float)
+        if c.shape not in ((2,), (3,)) or not np.all(np.isfinite(c)):
+            raise InputError(f"must be 2 or 3 finite coordinates, got {center!r}", name="center")
+        self.center = _embed(c[None])[0]
+        self.center.setflags(write=False)
+        self.radius = _radius(radius, "radius")
+
+    def __repr__(self) -> str:
+        c = ", ".join(f"{x:.6g}" for x in self.center)
+        return f"SensorRegion(center=[{c}], radius={self.radius:g} m)"
+
+    def path_points(self, path, t: float, horizon: float) -> np.ndarray:
+        """The region's centre, shape (1, 3) (the region does not follow the path)."""
+        return self.center[None]
+
+    def visible(self, scene, path, t: float, horizon: float) -> np.ndarray:
+        """Which objects of ``scene`` meet the ball (one boolean per object)."""
+        return np.array(
+            [
+                float(_object_distance(o, self.center[None])[0]) <= self.radius
+                for o in scene.objects
+            ],
+            dtype=bool,
+        )
+
+
+FieldOfView = PathFieldOfView | SensorRegion
+"""Any field of view a camera window accepts (``None`` sees everything)."""
+
+
+def check_fov(fov) -> FieldOfView | None:
+    """Validate a window's ``fov`` argument.
+
+    Raises:
+        InputError: ``fov`` is neither ``None`` nor a field of view.
+    """
+    if fov is None or isinstance(fov, (PathFieldOfView, SensorRegion)):
+        return fov
+    raise InputError(
+        "must be None (sees everything), a PathFieldOfView or a SensorRegion, got "
+        f"{type(fov).__name__}: {fov!r}",
+        name="fov",
+    )
+
+
+__all__ = ["FieldOfView", "PathFieldOfView", "SensorRegion", "check_fov"]
