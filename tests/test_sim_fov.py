@@ -1,5 +1,7 @@
 """Tests of avoidman.sim.fov: which objects the camera sees, against brute force."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -12,8 +14,7 @@ from avoidman.sim.paths import FunctionPath, Polyline
 def brute_distance(obj, points, samples=4000):
     """min over a dense sampling of the polyline of max(d_O, 0) (an upper bound, tight)."""
     dense = [
-        a + np.linspace(0, 1, samples)[:, None] * (b - a)
-        for a, b in zip(points[:-1], points[1:], strict=True)
+        a + np.linspace(0, 1, samples)[:, None] * (b - a) for a, b in itertools.pairwise(points)
     ]
     return float(np.maximum(obj.signed_distance(np.concatenate(dense)), 0.0).min())
 
