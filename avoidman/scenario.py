@@ -34,6 +34,21 @@ seconds, radians). Schema (``*`` = required; every table rejects keys it does no
     radius = 0.1                       sphere *
     vertices = [[x, y, z], ...]        mesh *
     triangles = [[i, j, k], ...]       mesh *: closed, consistently oriented
+    t_on = 5.0                         s: the object appears then (default: there from the start)
+    t_off = 30.0                       s: it vanishes then (default: never); t_on < t_off
+
+    [objects.motion]                   a rigid motion of that object (default: it stands still),
+                                       about its reference point, the centre of its bounding box
+                                       as given (docs/theory.md §8)
+    type = "constant"               *  "constant" | "waypoints"
+    velocity = [vx, vy]                constant *: length_unit per second (3-D: [vx, vy, vz])
+    angular_velocity_deg = 10.0        constant: deg/s about z (3-D: [wx, wy, wz]), default 0
+    times = [0.0, 10.0, 20.0]          waypoints *: seconds, strictly increasing (>= 2)
+    translations = [[dx, dy], ...]     waypoints *: displacement from where [[objects]] puts it,
+                                       one per time, in length_unit (3-D: [dx, dy, dz])
+    angles_deg = [0, 30, 90]           waypoints: turn about z at each time (default 0)
+    rotations_deg = [[rx, ry, rz], ...]  waypoints, 3-D objects: rotation vectors (axis times
+                                       angle in degrees), instead of angles_deg
 
     [shells]                           potential shells (default: DEFAULT_THICKNESS = 0.1 m,
                                        the published values, 10 points per link)
@@ -59,10 +74,22 @@ seconds, radians). Schema (``*`` = required; every table rejects keys it does no
     population = 32                    GA population, integer >= 2
     seed = 0                           integer >= 0
 
+    [camera]                           what the controllers see of the objects (default: all)
+    fov_radius = 25                    every object within this distance (length_unit, >= 0) of
+                                       the visible path r_d([t, t + horizon])
+    fov = "all"                        instead of fov_radius: every object (the published setting)
+    horizon = 15.0                     s of path the field of view covers, > 0 (default:
+                                       [controller] window when given, else each controller's own
+                                       preview horizon)
+
 Consistency checks after the structure: the robot must exist and be redundant for a position
 task; the path must have m coordinates; every sampled path point must lie within the arm's
-reach (:func:`avoidman.sim.paths.reach_bounds`) and outside every object; the arm's fixed base
-must lie outside every object.
+reach (:func:`avoidman.sim.paths.reach_bounds`) and outside every object present at its time;
+the arm's fixed base must lie outside every object at every sampled time.
+
+A scenario whose objects all stand still and are always present has a static
+:class:`~avoidman.scene.Scene`; otherwise its scene is a :class:`~avoidman.scene.DynamicScene`
+(``scene.at(t)`` is the world at t).
 
 Every problem raises :class:`ScenarioError` naming the file, the key and the problem.
 """
@@ -87,9 +114,21 @@ import numpy as np
 from .errors import FrameNotFound, InputError, ScenarioError
 from .kinematics import Robot, load_robot
 from .kinematics.tasks import TASK_ROWS
-from .scene import Box, Mesh, Polygon, PotentialShells, Scene, Sphere
+from .scene import (
+    Box,
+    ConstantVelocity,
+    DynamicScene,
+    Mesh,
+    MovingObject,
+    Polygon,
+    PotentialShells,
+    Scene,
+    Sphere,
+    Waypoints,
+)
 from .scene.scene import DEFAULT_THICKNESS
 from .scene.shells import PUBLISHED_VALUES
+from .sim.fov import PathFieldOfView
 from .sim.paths import PA10Path, Polyline, first_time, path_reach_violation, path_times
 from .sim.paths import Path as EEPath
 
@@ -101,7 +140,7 @@ else:  # pragma: no cover - Python 3.10
 UNITS = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 """Named length units, as units per metre."""
 
-_TOP = ("scenario", "robot", "objects", "shells", "path", "controller")
+_TOP = ("scenario", "robot", "objects", "shells", "path", "controller", "camera")
 _SCENARIO = ("name", "description", "duration", "length_unit", "index_unit")
 _ROBOT = ("name", "lengths", "task", "ee_frame", "tip_frames", "base_yaw_deg", "base_position")
 _OBJECT_KEYS = {
@@ -110,6 +149,13 @@ _OBJECT_KEYS = {
     "sphere": ("type", "name", "center", "radius"),
     "mesh": ("type", "name", "vertices", "triangles"),
 }
+_OBJECT_COMMON = ("t_on", "t_off", "motion")
+_MOTION_KEYS = {
+    "constant": ("type", "velocity", "angular_velocity_deg"),
+    "waypoints": ("type", "times", "translations", "angles_deg", "rotations_deg"),
+}
+_MOTION_REQUIRED = {"constant": ("velocity",), "waypoints": ("times", "translations")}
+_CAMERA = ("fov_radius", "fov", "horizon")
 _OBJECT_REQUIRED = {
     "polygon": ("vertices",),
     "box": ("center", "size"),
@@ -139,7 +185,8 @@ class Scenario:
         name: The scenario's name.
         description: Its description.
         robot: The loaded robot.
-        scene: The working objects and potential shells.
+        scene: The working objects and potential shells: a :class:`~avoidman.scene.Scene`, or
+            a :class:`~avoidman.scene.DynamicScene` when some object moves, appears or vanishes.
         path: The desired EE path (positions in metres).
         duration: Simulated time in seconds.
         length_unit: Metres per length unit of the file (0.01 for "cm").
@@ -148,12 +195,13 @@ class Scenario:
             ``length_unit``.
         source: The file it was read from.
         controller: The validated ``[controller]`` hints (only the keys the file gives).
+        fov: The camera's field of view from ``[camera]`` (``None``: it sees everything).
     """
 
     name: str
     description: str
     robot: Robot
-    scene: Scene
+    scene: Scene | DynamicScene
     path: EEPath
     duration: float
     length_unit: float
@@ -161,6 +209,7 @@ class Scenario:
     source: str
     index_unit: float
     controller: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    fov: PathFieldOfView | None = None
 
     @property
     def index_kwargs(self) -> dict[str, float]:
@@ -384,8 +433,11 @@ class _Reader:
         shells, per_link = self.shells(data.get("shells"))
         objects = self.objects(data["objects"], robot)
         try:
-            scene = Scene(objects, shells, per_link)
-        except (TypeError, ValueError) as exc:  # pragma: no cover - the parts are validated
+            if any(o.moving for o in objects):
+                scene = DynamicScene(objects, shells, per_link)
+            else:
+                scene = Scene([o.shape for o in objects], shells, per_link)
+        except (TypeError, ValueError) as exc:
             raise self.error("objects", str(exc)) from exc
         path = self.path(data["path"], robot)
         if "duration" in head:
@@ -393,7 +445,8 @@ class _Reader:
         else:
             duration = path.duration
         controller = self.controller(data.get("controller", {}), robot)
-        self.consistency(robot, scene, path, duration)
+        fov = self.camera(data.get("camera"), controller)
+        self.consistency(robot, objects, path, duration)
         return Scenario(
             name=name,
             description=description,
@@ -406,6 +459,7 @@ class _Reader:
             source=self.file,
             index_unit=index_unit,
             controller=MappingProxyType(controller),
+            fov=fov,
         )
 
     def units(self, value, key: str) -> tuple[float, float | None, str]:
@@ -527,7 +581,125 @@ class _Reader:
             )
         return [self.object(entry, f"objects[{i}]", i, robot) for i, entry in enumerate(value)]
 
-    def object(self, value, key: str, index: int, robot: Robot):
+    def object(self, value, key: str, index: int, robot: Robot) -> MovingObject:
+        shape = self.shape(value, key, index, robot)
+        t_on = t_off = None
+        if "t_on" in value:
+            t_on = self.number(value["t_on"], f"{key}.t_on")
+        if "t_off" in value:
+            t_off = self.number(value["t_off"], f"{key}.t_off")
+        if t_on is not None and t_off is not None and t_on >= t_off:
+            raise self.error(
+                f"{key}.t_on",
+                f"object {shape.name!r} must appear before it vanishes, got t_on = {t_on:g} s >= "
+                f"t_off = {t_off:g} s",
+            )
+        motion = None
+        if "motion" in value:
+            motion = self.motion(value["motion"], f"{key}.motion", shape)
+        try:
+            return MovingObject(shape, motion, t_on, t_off)
+        except InputError as exc:
+            raise self.error(f"{key}.motion", exc.problem) from exc
+
+    def motion(self, value, key: str, shape):
+        if not isinstance(value, dict):
+            raise self.error(key, f"must be a table [{key}], got {_type_name(value)}: {value!r}")
+        if "type" not in value:
+            raise self.error(f"{key}.type", f"missing required key 'type' in [{key}]")
+        kind = self.string(value["type"], f"{key}.type")
+        if kind not in _MOTION_KEYS:
+            raise self.error(
+                f"{key}.type",
+                f"unknown motion type {kind!r}{_suggest(kind, _MOTION_KEYS)}; choose one of "
+                f"{', '.join(_MOTION_KEYS)}",
+            )
+        self.table(value, key, _MOTION_KEYS[kind], _MOTION_REQUIRED[kind])
+        planar = isinstance(shape, Polygon)
+        dims = 2 if planar else 3
+        if kind == "constant":
+            velocity = self.numbers(value["velocity"], f"{key}.velocity", size=dims)
+            spin = value.get("angular_velocity_deg", 0.0)
+            if planar or not isinstance(spin, list):
+                if isinstance(spin, list):
+                    raise self.error(
+                        f"{key}.angular_velocity_deg",
+                        f"a planar object turns about z: give one number (deg/s), got {spin!r}",
+                    )
+                w = self.number(spin, f"{key}.angular_velocity_deg")
+                angular = np.array([0.0, 0.0, math.radians(w)])
+            else:
+                angular = np.radians(self.numbers(spin, f"{key}.angular_velocity_deg", size=3))
+            return ConstantVelocity(self.length(velocity), angular)
+        times = self.numbers(value["times"], f"{key}.times", min_size=2)
+        steps = np.diff(times)
+        if np.any(steps <= 0.0):
+            j = int(np.flatnonzero(steps <= 0.0)[0])
+            raise self.error(
+                f"{key}.times",
+                f"must be strictly increasing, got times[{j}] = {times[j]:g} s and "
+                f"times[{j + 1}] = {times[j + 1]:g} s",
+            )
+        translations = self.rows(
+            value["translations"], f"{key}.translations", width=dims, min_rows=1
+        )
+        if len(translations) != len(times):
+            raise self.error(
+                f"{key}.translations",
+                f"must have one displacement per time ({len(times)}), got {len(translations)}",
+            )
+        rotations = None
+        if "angles_deg" in value and "rotations_deg" in value:
+            raise self.error(f"{key}.rotations_deg", "give angles_deg or rotations_deg, not both")
+        if "angles_deg" in value:
+            angles = self.numbers(value["angles_deg"], f"{key}.angles_deg", size=len(times))
+            rotations = np.radians(angles)
+        elif "rotations_deg" in value:
+            if planar:
+                raise self.error(
+                    f"{key}.rotations_deg",
+                    "a planar object turns about z only: use angles_deg",
+                )
+            vectors = self.rows(value["rotations_deg"], f"{key}.rotations_deg", width=3)
+            if len(vectors) != len(times):
+                raise self.error(
+                    f"{key}.rotations_deg",
+                    f"must have one rotation per time ({len(times)}), got {len(vectors)}",
+                )
+            rotations = np.radians(vectors)
+        try:
+            return Waypoints(times, self.length(translations), rotations)
+        except InputError as exc:  # pragma: no cover - the parts are validated above
+            raise self.error(f"{key}.{exc.name}", exc.problem) from exc
+
+    def camera(self, value, controller: dict) -> PathFieldOfView | None:
+        if value is None:
+            return None
+        section = self.table(value, "camera", _CAMERA)
+        if ("fov_radius" in section) == ("fov" in section):
+            raise self.error(
+                "camera.fov_radius",
+                "[camera] needs exactly one of 'fov_radius' (length_unit) and fov = \"all\", got "
+                + ("both" if "fov_radius" in section else "neither"),
+            )
+        if "fov" in section:
+            fov = self.string(section["fov"], "camera.fov")
+            if fov != "all":
+                raise self.error(
+                    "camera.fov",
+                    f'must be "all" (the camera sees every object), got {fov!r}; for a '
+                    "restricted view set fov_radius instead",
+                )
+            if "horizon" in section:
+                raise self.error("camera.horizon", 'a horizon needs fov_radius, not fov = "all"')
+            return None
+        radius = self.number(section["fov_radius"], "camera.fov_radius", nonnegative=True)
+        horizon = controller.get("window")
+        if "horizon" in section:
+            horizon = self.number(section["horizon"], "camera.horizon", positive=True)
+        return PathFieldOfView(float(self.length(radius)), horizon)
+
+    def shape(self, value, key: str, index: int, robot: Robot):
         if not isinstance(value, dict):
             raise self.error(key, f"must be a table, got {_type_name(value)}: {value!r}")
         if "type" not in value:
@@ -539,7 +711,7 @@ class _Reader:
                 f"unknown object type {kind!r}{_suggest(kind, _OBJECT_KEYS)}; choose one of "
                 f"{', '.join(_OBJECT_KEYS)}",
             )
-        self.table(value, key, _OBJECT_KEYS[kind], _OBJECT_REQUIRED[kind])
+        self.table(value, key, _OBJECT_KEYS[kind] + _OBJECT_COMMON, _OBJECT_REQUIRED[kind])
         name = self.string(value.get("name", f"{kind}_{index}"), f"{key}.name")
         if kind == "polygon":
             if robot.task != "xy":
@@ -688,39 +860,54 @@ class _Reader:
         scaled = np.asarray(metres) / self.unit
         return "(" + ", ".join(f"{x:.6g}" for x in scaled) + f") {self.unit_name}"
 
-    def consistency(self, robot: Robot, scene: Scene, path: EEPath, duration: float) -> None:
+    def consistency(self, robot: Robot, objects, path: EEPath, duration: float) -> None:
         violation = path_reach_violation(robot, path, duration)
         if violation is not None:
             raise self.error("path", violation.describe(self.unit, self.unit_name))
-        # The EE itself must stay outside every object (in a shell at worst).
         times = path_times(path, duration)
-        for obj in scene.objects:
-
-            def inside(t: np.ndarray, obj=obj) -> np.ndarray:
-                return obj._signed_distance(self.embed(robot, path.position(t))) <= 0.0
-
-            t = first_time(inside, times)
-            if t is not None:
-                raise self.error(
-                    "path",
-                    f"the path enters object {obj.name!r} at t = {t:.6g} s, point "
-                    f"{self.fmt(path.position(t))}: the EE itself would collide",
-                )
         # The points of the arm that no joint moves (the base) must be outside every object.
         q = np.vstack([np.zeros(robot.n), robot.random_configurations(8, 0)])
         tips = robot.tip_positions(q)
         fixed = np.all(np.ptp(tips, axis=0) <= 1e-9, axis=-1)
         still = tips[0, : int(np.argmin(fixed)) if not np.all(fixed) else len(fixed)]
-        for obj in scene.objects:
-            inside = obj._signed_distance(still) <= 0.0
-            if np.any(inside):
-                i = int(np.flatnonzero(inside)[0])
-                what = "base point" if i == 0 else f"tip of link {i} (fixed)"
-                raise self.error(
-                    "objects",
-                    f"object {obj.name!r} contains the arm's {what} {self.fmt(still[i])}: every "
-                    "shape would collide",
+        for entry in objects:
+            # The EE itself must stay outside every object (in a shell at worst).
+            def inside(t: np.ndarray, entry=entry) -> np.ndarray:
+                points = self.embed(robot, path.position(t))
+                if not entry.moving:
+                    return entry.shape._signed_distance(points) <= 0.0
+                return np.array(
+                    [self.contains(entry, tk, p[None])[0] for tk, p in zip(t, points, strict=True)]
                 )
+
+            t = first_time(inside, times)
+            if t is not None:
+                raise self.error(
+                    "path",
+                    f"the path enters object {entry.name!r} at t = {t:.6g} s, point "
+                    f"{self.fmt(path.position(t))}: the EE itself would collide",
+                )
+            for tk in times if entry.moving else times[:1]:
+                hit = self.contains(entry, float(tk), still)
+                if np.any(hit):
+                    i = int(np.flatnonzero(hit)[0])
+                    what = "base point" if i == 0 else f"tip of link {i} (fixed)"
+                    when = f" at t = {tk:.6g} s" if entry.moving else ""
+                    raise self.error(
+                        "objects",
+                        f"object {entry.name!r} contains the arm's {what} {self.fmt(still[i])}"
+                        f"{when}: every shape would collide",
+                    )
+
+    def contains(self, entry: MovingObject, t: float, points: np.ndarray) -> np.ndarray:
+        """Whether the object, as it is at time t, holds the points (none when it is absent)."""
+        try:
+            shape = entry.shape_at(t)
+        except InputError as exc:  # pragma: no cover - file motions are validated
+            raise self.error("objects", exc.problem) from exc
+        if shape is None:
+            return np.zeros(len(points), dtype=bool)
+        return shape._signed_distance(points) <= 0.0
 
     @staticmethod
     def embed(robot: Robot, points: np.ndarray) -> np.ndarray:

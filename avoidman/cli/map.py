@@ -52,7 +52,7 @@ def _scene(name: str | None):
         from ..scenario import load_scenario
     except ImportError as error:  # pragma: no cover - scenarios ship with the package
         raise ValueError("scenarios are not available in this version of avoidman") from error
-    return load_scenario(name).scene
+    return load_scenario(name).scene.at(0.0)  # a moving world as it is at t = 0
 
 
 def run(args) -> int:

@@ -76,6 +76,7 @@ def run_scenario(scenario, controller, args, viewer=None):
         viewer=viewer,
         progress=not args.quiet,
         scenario_name=scenario.name,
+        fov=scenario.fov,
         **timing,
     )
 
@@ -86,7 +87,7 @@ def scenario_viewer(scenario, live: bool):
 
     scale = 1.0 if scenario.robot.planar_lengths is not None else 3.0
     viewer = Viewer(scenario.robot, live=live, ellipsoid_scale=scale, quiet=not live)
-    viewer.show_scene(scenario.scene)
+    viewer.show_scene(scenario.scene.at(0.0))
     points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
     if points.shape[-1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])

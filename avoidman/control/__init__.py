@@ -1,8 +1,8 @@
-"""Controllers of the arm's shape: no preview, single and multiple preview, path planning."""
+"""Controllers of the arm's shape: no preview, single and multiple preview, path planning, the oracle."""
 
 from .base import Command, ControlContext, Controller, LoopState
 from .law import shape_error, tracking_law
-from .planning import PathPlanning, Plan
+from .planning import OraclePlanning, PathPlanning, Plan
 from .preview import MultiplePreview, NoPreview, SinglePreview
 from .registry import (
     controller_class,
@@ -19,6 +19,7 @@ __all__ = [
     "LoopState",
     "MultiplePreview",
     "NoPreview",
+    "OraclePlanning",
     "PathPlanning",
     "Plan",
     "SinglePreview",

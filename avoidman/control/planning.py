@@ -122,14 +122,26 @@ class PathPlanning(Controller):
         times = np.arange(0.0, path.duration + 1e-9, self.sample_period)
         samples = tqdm(times, desc="planning", disable=not self.progress, leave=False)
         if context.robot.planar_lengths is not None:
-            candidates = [self._planar_candidates(context, path.position(t)) for t in samples]
+            candidates = [
+                self._planar_candidates(context, path.position(t), self._world(context, t))
+                for t in samples
+            ]
             candidates[0] = self._with_start(context, candidates[0])
         else:
-            candidates = self._ga_candidates(context, (path.position(t) for t in samples))
+            candidates = self._ga_candidates(
+                context, ((path.position(t), self._world(context, t)) for t in samples)
+            )
         shapes, values = self._dynamic_programming(context.robot, candidates)
         for j in range(1, len(shapes)):  # one copy of each shape: the nearest the one before
             shapes[j] = self.symmetries.nearest(shapes[j], shapes[j - 1])
         return Plan(times, shapes, values, candidates)
+
+    @staticmethod
+    def _world(context, t: float):
+        """The scene a sample at time t is planned on: ``context.scene.at(t)``. The loop gives a
+        planner the world as known at t = 0 (a static scene, the same at every t), and the
+        oracle the true time-varying one (docs/theory.md §8)."""
+        return None if context.scene is None else context.scene.at(t)
 
     @staticmethod
     def _with_start(context, found):
@@ -145,10 +157,9 @@ class PathPlanning(Controller):
             return found
         return [(np.asarray(context.q0, dtype=float), max((v for _, v in found), default=0.0))]
 
-    def _planar_candidates(self, context, target):
+    def _planar_candidates(self, context, target, scene):
         from ..optimize.maps import distribution_map
 
-        scene = context.scene
         kwargs = dict(context.index_kwargs)
         length_unit = kwargs.pop("length_unit", 1.0)
         dmap = distribution_map(
@@ -164,36 +175,40 @@ class PathPlanning(Controller):
         )
         return [(peak.q, float(peak.value)) for peak in dmap.peaks(self.candidate_count)]
 
-    def _ga_candidates(self, context, targets):
+    def _ga_candidates(self, context, samples):
         """Candidates at every sample: the best of each population, carried along the path, and
-        the continuations of the previous sample's most promising candidates (class docstring)."""
+        the continuations of the previous sample's most promising candidates (class docstring).
+        ``samples`` yields (target, scene at the sample's time)."""
         robot = context.robot
         ga = OneStepGA(
             robot,
             fitness="amsip" if context.scene is not None else "amsi",
-            scene=context.scene,
+            scene=self._world(context, 0.0),
             seed=context.seed * 1000,  # population k draws from seed * 1000 + k
             fitness_kwargs=context.index_kwargs,
         )
         free = ga.parametrization.free_index
         candidates, score = [], None
-        for j, target in enumerate(targets):
+        for j, (target, world) in enumerate(samples):
             target = np.asarray(target, dtype=float)
             rows = np.repeat(target[None], self.candidate_count, axis=0)
+            scenes = None if world is None else [world] * self.candidate_count
             for _ in range(self.first_generations if j == 0 else self.generations):
-                results = ga.step_many(rows)
+                results = ga.step_many(rows, scenes)
             found = [(r.q, float(r.fitness)) for r in results if r.ok]
             if j == 0:
                 found = self._with_start(context, found)
                 score = np.array([value for _, value in found])
             else:
-                found += self._continuations(ga, robot, free, candidates[-1], score, found, target)
+                found += self._continuations(
+                    ga, robot, free, candidates[-1], score, found, target, world
+                )
                 table = self._transitions(robot, candidates[-1], found, score)
                 score = np.max(table, axis=1)
             candidates.append(found)
         return candidates
 
-    def _continuations(self, ga, robot, free, previous, score, found, target):
+    def _continuations(self, ga, robot, free, previous, score, found, target, world):
         """The ``candidates`` previous candidates with the best totals so far (a beam of the
         dynamic programme), moved to ``target`` with their free joints held and their IK joints
         solved from themselves: each stays within reach of its predecessor, so the best chain
@@ -201,7 +216,7 @@ class PathPlanning(Controller):
         out."""
         beam = np.argsort(-score, kind="stable")[: self.candidate_count]
         shapes = np.array([previous[k][0] for k in beam])
-        q, ok, fitness, _ = ga.evaluate(shapes[:, free], target, shapes)
+        q, ok, fitness, _ = ga.evaluate(shapes[:, free], target, shapes, world)
         out = []
         for k in range(beam.size):
             if ok[k] and all(
@@ -252,3 +267,17 @@ class PathPlanning(Controller):
         goal = self.symmetries.nearest(self.planned_shape(t + self.lead), q)
         velocity = self.kv * shape_error(self.context.robot, goal, q)
         return Command(velocity, future_shapes=[goal], future_times=[t + self.lead])
+
+
+@register_controller
+class OraclePlanning(PathPlanning):
+    """The path planner given the true future world: an upper bound no real system has.
+
+    The same planner as :class:`PathPlanning` (the same parameters and defaults), but each
+    sample t_j is planned on the true world at t_j, ``scene.at(t_j)``, rather than on the world
+    as known at t = 0 (docs/theory.md §8). For a static scene the two are the same controller.
+    """
+
+    name = "oracle"
+    #: the loop hands this controller the true time-varying scene
+    oracle = True

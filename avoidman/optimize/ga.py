@@ -283,7 +283,7 @@ class OneStepGA:
             )
         return self._advance(check_finite(target, "target")[None])[0]
 
-    def step_many(self, targets) -> list[GAResult]:
+    def step_many(self, targets, scenes=None) -> list[GAResult]:
         """One generation of each of p populations, population k against ``targets[k]``.
 
         The populations are created on first use and kept per slot (multiple preview keeps one per
@@ -292,9 +292,16 @@ class OneStepGA:
 
         Args:
             targets: (p, m) one target per slot.
+            scenes: ``None`` (the GA's scene), or p scenes, slot k's AMSIP scored against
+                ``scenes[k]`` (e.g. the world a preview controller predicts at its k-th future
+                time, docs/theory.md §8). Only for ``fitness="amsip"``.
 
         Returns:
             p :class:`GAResult`, in slot order.
+
+        Raises:
+            ValueError: targets of the wrong shape or not finite; scenes that are not p
+                :class:`~avoidman.scene.Scene` or a fitness other than ``"amsip"``.
         """
         m = self.robot.m
         targets = as_float_array(targets, "targets")
@@ -303,9 +310,31 @@ class OneStepGA:
                 f"targets must have shape (p, {m}) with p ≥ 1 for task {self.robot.task!r}, "
                 f"got {targets.shape}"
             )
-        return self._advance(check_finite(targets, "targets"))
+        return self._advance(check_finite(targets, "targets"), self._check_scenes(scenes, targets))
 
-    def _advance(self, targets: np.ndarray) -> list[GAResult]:
+    def _check_scenes(self, scenes, targets) -> tuple | None:
+        """Per-slot scenes, or ``None`` when every slot uses the GA's own scene."""
+        if scenes is None:
+            return None
+        scenes = tuple(scenes)
+        if len(scenes) != targets.shape[0]:
+            raise ValueError(
+                f"scenes must hold one scene per target ({targets.shape[0]}), got {len(scenes)}"
+            )
+        if all(s is self.scene for s in scenes):
+            return None
+        if self.fitness_name != "amsip" or not self._named:
+            raise ValueError(
+                f"per-target scenes apply to the 'amsip' fitness only, not {self.fitness_name!r}"
+            )
+        from ..scene import Scene
+
+        for k, scene in enumerate(scenes):
+            if not isinstance(scene, Scene):
+                raise ValueError(f"scenes[{k}] must be a Scene, got {type(scene).__name__}")
+        return scenes
+
+    def _advance(self, targets: np.ndarray, scenes: tuple | None = None) -> list[GAResult]:
         count = targets.shape[0]
         while len(self._slots) < count:
             self._slots.append(self._new_slot(len(self._slots)))
@@ -317,7 +346,7 @@ class OneStepGA:
             genes = np.concatenate([s.genes for s in slots])
             warm = np.concatenate([s.warm for s in slots])
             rows = np.repeat(targets, size, axis=0)
-        q, ok, fitness, branch = self._evaluate(genes, rows, warm)
+        q, ok, fitness, branch = self._evaluate(genes, rows, warm, scenes, size)
         results = []
         for k, slot in enumerate(slots):
             part = slice(k * size, (k + 1) * size)
@@ -326,7 +355,11 @@ class OneStepGA:
         return results
 
     def evaluate(
-        self, genes: np.ndarray, targets: np.ndarray, warm: np.ndarray | None = None
+        self,
+        genes: np.ndarray,
+        targets: np.ndarray,
+        warm: np.ndarray | None = None,
+        scene=None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Decode and score a batch of genes as one generation does (public for benchmarks).
 
@@ -334,6 +367,7 @@ class OneStepGA:
             genes: (B, n − m) genes within their ranges.
             targets: (m,) or (B, m).
             warm: (B, n) IK warm starts (NaN rows start cold).
+            scene: the scene of the AMSIP fitness for this batch (default: the GA's).
 
         Returns:
             ``(q, ok, fitness, branch)``: (B, n), (B,) bool, (B,) with the unfit value applied
@@ -341,19 +375,26 @@ class OneStepGA:
         """
         genes = np.atleast_2d(as_float_array(genes, "genes"))
         targets = as_float_array(targets, "targets")
-        q, ok, fitness, branch = self._evaluate(genes, targets, warm)
+        scenes = None if scene is None else self._check_scenes([scene], np.zeros((1, 1)))
+        q, ok, fitness, branch = self._evaluate(genes, targets, warm, scenes, genes.shape[0])
         return q, ok, self._apply_floor(fitness, ok), branch
 
-    def _evaluate(self, genes, targets, warm):
-        """Decode with every branch to try, score the feasible rows; −inf where unfit."""
+    def _evaluate(self, genes, targets, warm, scenes=None, size=None):
+        """Decode with every branch to try, score the feasible rows; −inf where unfit.
+
+        With ``scenes``, rows ``[k size, (k + 1) size)`` are scored against ``scenes[k]``.
+        """
         par = self.parametrization
         batch = genes.shape[0]
+        slot = None if scenes is None else np.arange(batch) // size
         best = None
         for b in par.branches:
             q, ok, tips, jacobians = par.decode_kinematics(genes, targets, warm, b)
             f = np.full(batch, -np.inf)
             if ok.any():
-                f[ok] = self._call_fitness(q[ok], tips, jacobians)
+                f[ok] = self._call_fitness(
+                    q[ok], tips, jacobians, scenes, None if slot is None else slot[ok]
+                )
             if best is None:
                 best = [q, ok, f, np.full(batch, 0 if b is None else b)]
             else:
@@ -369,7 +410,10 @@ class OneStepGA:
             q_flip, ok_flip, tips, jacobians = par.decode_kinematics(genes[flip], rows, None, b)
             f_flip = np.full(q_flip.shape[0], -np.inf)
             if ok_flip.any():
-                f_flip[ok_flip] = self._call_fitness(q_flip[ok_flip], tips, jacobians)
+                rows_slot = None if slot is None else slot[flip][ok_flip]
+                f_flip[ok_flip] = self._call_fitness(
+                    q_flip[ok_flip], tips, jacobians, scenes, rows_slot
+                )
             q[flip], ok[flip], f[flip], branch[flip] = q_flip, ok_flip, f_flip, b
         ok &= np.isfinite(f)
         return q, ok, f, branch
@@ -398,8 +442,18 @@ class OneStepGA:
         floor = (min(0.0, float(feasible.min())) if feasible.size else 0.0) - self.unfit_margin
         return np.where(ok, fitness, floor)
 
-    def _call_fitness(self, q: np.ndarray, tips: np.ndarray, jacobians: np.ndarray) -> np.ndarray:
-        if self._named:
+    def _call_fitness(
+        self, q: np.ndarray, tips: np.ndarray, jacobians: np.ndarray, scenes=None, slot=None
+    ) -> np.ndarray:
+        if scenes is not None and all(s is scenes[0] for s in scenes):
+            values = self._fitness(q, tips, jacobians, scenes[0])
+        elif scenes is not None:  # the rows of slot k scored against scenes[k]
+            values = np.empty(q.shape[0])
+            for k, scene in enumerate(scenes):
+                rows = np.flatnonzero(slot == k)
+                if rows.size:
+                    values[rows] = self._fitness(q[rows], tips[rows], jacobians[rows], scene)
+        elif self._named:
             values = self._fitness(q, tips, jacobians)
         else:
             values = self._fitness(q)
@@ -486,12 +540,12 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
     if not array_form:  # e.g. a target or target_tolerance: the robot forms take them
         if fitness == "amsi":
 
-            def function(q, tips, jacobians):
+            def function(q, tips, jacobians, scene=None):
                 return indices.amsi(robot, q, **kwargs)
 
         else:
 
-            def function(q, tips, jacobians):
+            def function(q, tips, jacobians, scene=scene):
                 return indices.amsip(robot, q, scene, **kwargs)
 
         function(q0, tips0, jacobians0)  # bad keywords fail here, not mid-run
@@ -511,14 +565,14 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
     if fitness == "amsi":
         indices.amsi_from_jacobians(jacobians0, **kwargs)  # validates the keywords
 
-        def function(q, tips, jacobians):
+        def function(q, tips, jacobians, scene=None):
             return _amsi(jacobians, weights, unit, strict, rtol)
 
     else:
         indices.amsip_from_kinematics(tips0, jacobians0, scene, **kwargs)
         ke, ku = float(kwargs.get("ke", 1.0)), float(kwargs.get("ku", 1.0))
 
-        def function(q, tips, jacobians):
+        def function(q, tips, jacobians, scene=scene):
             return _amsip(tips, jacobians, scene, ke, ku, weights, unit, strict, rtol)
 
     return fitness, function

@@ -23,6 +23,7 @@ ARRAYS = (
     "saturated",
     "collided",
     "null_leak",
+    "visible_objects",
 )
 
 
@@ -48,7 +49,8 @@ class SimulationLog:
         sv: (S, n, m) singular values of every link's ¹M_i (SI units).
         tracking_error: (S,) ‖r_d − r‖ in metres. saturated: (S,) a limit was hit.
         collided: (S,) some link point inside an object. null_leak: (S,) ‖J_n L_n v‖, the EE
-        velocity the null-space term would add (zero up to rounding).
+        velocity the null-space term would add (zero up to rounding). visible_objects: (S,)
+        how many objects the controller's camera saw.
         collisions: every :class:`CollisionEvent`.
         future: per step, the future optimal shapes the controller aimed at (may be empty).
     """

@@ -74,6 +74,7 @@ def simulate(
     progress: bool = True,
     scenario_name: str = "custom",
     window_factory=PreviewWindow,
+    fov=None,
 ) -> SimulationLog:
     """Run a controller along an EE path at a fixed control period (docs/theory.md §6).
 
@@ -96,10 +97,19 @@ def simulate(
     saturated. Collisions are checked every period and logged with time, link and point;
     the run goes on unless ``stop_on_collision``.
 
+    The world may move (docs/theory.md §8): collisions, U and S are measured every period
+    against the true world ``scene.at(t)``. An on-line controller sees it only through its
+    camera window (the objects in the field of view ``fov`` at t, and its prediction of them);
+    its :class:`~avoidman.control.ControlContext` holds what the camera sees at t = 0. An
+    off-line controller is given the world as known at t = 0, ``scene.at(0)``; a controller
+    whose class sets ``oracle = True`` is given the true time-varying scene. The default start
+    shape is the best one for what the camera sees at t = 0, so it knows nothing unseen either.
+
     Args:
         robot: the arm. path: the desired EE path (``position``, ``velocity``, ``duration``).
         controller: a :class:`~avoidman.control.Controller`.
-        scene: the working scene (or ``None``).
+        scene: the world: a :class:`~avoidman.scene.Scene`, a
+            :class:`~avoidman.scene.DynamicScene`, or ``None``.
         duration: seconds to simulate (default: the path's duration).
         dt: control period (default 1/30 s).
         q0: initial configuration (default: :func:`initial_configuration` at r_d(0)).
@@ -111,6 +121,7 @@ def simulate(
         viewer: an object with ``display(q, ...)`` (e.g. the meshcat viewer), or ``None``.
         progress: show a progress bar.
         window_factory: builds the camera window (tests swap in a stricter one).
+        fov: the camera's field of view (:mod:`avoidman.sim.fov`); ``None`` sees everything.
 
     Returns:
         The :class:`~avoidman.sim.log.SimulationLog`.
@@ -124,8 +135,11 @@ def simulate(
     duration = float(path.duration if duration is None else duration)
     steps = round(duration / dt) + 1
     rows = robot.task_rows
+    first_window = window_factory(path, 0.0, controller.horizon, scene, fov=fov)
     if q0 is None:
-        q0 = initial_configuration(robot, path.position(0.0), scene, index_kwargs, seed)
+        q0 = initial_configuration(
+            robot, path.position(0.0), first_window.scene, index_kwargs, seed
+        )
     q = robot.check_q(q0, "q0").astype(float).copy()
     start_error = np.linalg.norm(robot.ee_position(q)[rows] - path.position(0.0))
     if start_error > 1e-3:
@@ -134,8 +148,9 @@ def simulate(
             f"{np.round(path.position(0.0), 4).tolist()}"
         )
     offline_path = path if getattr(controller, "offline", False) else None
+    known = _known_world(controller, scene, first_window)
     controller.reset(
-        ControlContext(robot, scene, index_kwargs, dt, seed, q.copy(), offline_path, float(kp))
+        ControlContext(robot, known, index_kwargs, dt, seed, q.copy(), offline_path, float(kp))
     )
     length_unit = index_kwargs.get("length_unit", 1.0)
     ke, ku = index_kwargs.get("ke", 1.0), index_kwargs.get("ku", 1.0)
@@ -147,13 +162,16 @@ def simulate(
     for k in bar:
         t = k * dt
         tips, jacobians = robot.kinematics(q)
-        window = window_factory(path, t, controller.horizon, scene)
+        window = (
+            first_window if k == 0 else window_factory(path, t, controller.horizon, scene, fov=fov)
+        )
+        world = scene.at(t) if scene is not None else None  # the truth, whatever the camera saw
         target = path.position(t)
         # one decomposition serves the log's σ and ¹E = Σ_{i<n} V_i (unit weights)
         sigma, rank = avoidance_singular_values(jacobians)
         energy = float(measures_from_singular_values(sigma[:-1], rank[:-1], length_unit).sum())
-        potential = float(scene.potential(tips)) if scene is not None else 0.0
-        hits = scene.collisions(tips) if scene is not None else []
+        potential = float(world.potential(tips)) if world is not None else 0.0
+        hits = world.collisions(tips) if world is not None else []
         for hit in hits:
             collisions.append(
                 CollisionEvent(
@@ -178,6 +196,7 @@ def simulate(
             ("saturated", saturated),
             ("collided", bool(hits)),
             ("null_leak", leak),
+            ("visible_objects", 0 if window.scene is None else len(window.scene.objects)),
         ):
             record[name].append(value)
         if viewer is not None:
@@ -196,6 +215,18 @@ def simulate(
         time.perf_counter() - started,
         future,
     )
+
+
+def _known_world(controller: Controller, scene, first_window):
+    """What a controller is set up with (docs/theory.md §8): the true scene for an oracle, the
+    world at t = 0 for an off-line controller, what the camera sees at t = 0 for the others."""
+    if scene is None:
+        return None
+    if getattr(controller, "oracle", False):
+        return scene
+    if controller.offline:
+        return scene.at(0.0)
+    return first_window.scene
 
 
 def _integrate(robot, q, path, t, dt, command, kp, substeps):

@@ -68,8 +68,8 @@ def plot_planar_snapshots(
     axes = np.atleast_1d(axes).ravel()
     for ax, when in zip(axes, times, strict=False):
         k = int(np.argmin(np.abs(log.t - when)))
-        if scene is not None:
-            draw_scene(ax, scene, length_unit=length_unit)
+        if scene is not None:  # a moving world as it was at that time
+            draw_scene(ax, scene.at(float(log.t[k])), length_unit=length_unit)
         ax.plot(log.target[:, 0] / length_unit, log.target[:, 1] / length_unit, "k--", lw=0.7)
         draw_planar_arm(ax, robot, log.q[k], length_unit=length_unit, target=log.target[k])
         flag = " collision" if log.collided[k] else ""
