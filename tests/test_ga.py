@@ -216,6 +216,31 @@ def test_named_fitness_takes_its_keyword_arguments(planar4):
     assert w.fitness == pytest.approx(float(indices.amsi(planar4, w.q, weights=[0, 1, 0])))
 
 
+def test_step_many_with_a_scene_per_slot_is_each_slot_on_its_own_scene(planar4):
+    near = Scene(Polygon([[0.8, 1.1], [1.4, 1.1], [1.4, 1.6], [0.8, 1.6]]))
+    other = Scene(Polygon([[0.0, 0.6], [0.4, 0.6], [0.4, 1.0], [0.0, 1.0]]))
+    targets = np.array([[1.0, 1.0], [1.2, 0.8], [0.9, 0.9]])
+    scenes = [near, other, near]
+    many = OneStepGA(planar4, fitness="amsip", scene=other, fitness_kwargs=CM, seed=3)
+    history = [many.step_many(targets, scenes) for _ in range(6)]
+    for k in range(3):
+        alone = OneStepGA(planar4, fitness="amsip", scene=scenes[k], fitness_kwargs=CM, seed=3 + k)
+        for generation in range(6):
+            result = alone.step(targets[k])
+            got = history[generation][k]
+            np.testing.assert_allclose(got.population_fitness, result.population_fitness)
+            np.testing.assert_allclose(got.genes, result.genes, atol=1e-12)
+        expected = indices.amsip(planar4, history[-1][k].q, scenes[k], **CM)
+        assert history[-1][k].fitness == pytest.approx(float(expected))
+    with pytest.raises(ValueError, match="one scene per target"):
+        many.step_many(targets, [near])
+    with pytest.raises(ValueError, match="must be a Scene"):
+        many.step_many(targets, [near, "wall", near])
+    amsi = OneStepGA(planar4, fitness="amsi", fitness_kwargs=CM)
+    with pytest.raises(ValueError, match="'amsip' fitness only"):
+        amsi.step_many(targets, scenes)
+
+
 def test_amsip_fitness_with_a_scene(planar4):
     scene = Scene(Polygon([[1.5, 1.6], [2.5, 1.6], [2.5, 2.6], [1.5, 2.6]]))
     ga = OneStepGA(planar4, fitness="amsip", scene=scene, fitness_kwargs=CM, seed=0)

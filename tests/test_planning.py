@@ -9,6 +9,8 @@ from avoidman.control.law import shape_error
 from avoidman.control.preview import ControlContext
 from avoidman.sim.paths import Polyline
 
+CM = {"length_unit": 0.01}
+
 
 @pytest.fixture(scope="module")
 def pa10_case():
@@ -78,3 +80,101 @@ def test_the_planar_plan_starts_where_the_arm_is_and_is_continuous():
         robot.task_position(plan.shapes), path.position(plan.times), atol=1e-9
     )
     assert np.all(plan.values > 0.0)
+
+
+# ----------------------------------------------------------------------------- moving worlds
+
+
+@pytest.fixture(scope="module")
+def moving_case():
+    from avoidman.scene import ConstantVelocity, DynamicScene, MovingObject, Polygon
+
+    robot = am.load_robot("planar", lengths=[1, 1, 1, 1], load_geometry=False)
+    path = Polyline(np.array([[1.0, 1.0], [1.6, 1.0]]), speed=0.1)
+    block = Polygon([[1.1, 0.2], [1.5, 0.2], [1.5, 0.9], [1.1, 0.9]], name="block")
+    late = MovingObject(
+        Polygon([[0.2, 0.6], [0.5, 0.6], [0.5, 0.9], [0.2, 0.9]], name="late"), t_on=2.0
+    )
+    sweeper = MovingObject(
+        Polygon([[-0.8, 1.2], [-0.6, 1.2], [-0.6, 1.4], [-0.8, 1.4]], name="sweeper"),
+        ConstantVelocity([0.15, -0.1]),
+    )
+    scene = DynamicScene([block, late, sweeper], am.scene.PotentialShells(0.05))
+    from avoidman.sim.loop import initial_configuration
+
+    q0 = initial_configuration(robot, path.position(0.0), scene.at(0.0), CM, generations=60)
+    return robot, path, scene, q0
+
+
+def test_the_planner_knows_the_world_at_t0_only_and_the_oracle_the_true_one(moving_case):
+    from avoidman.control import OraclePlanning
+    from avoidman.optimize.maps import distribution_map
+    from avoidman.sim.loop import simulate
+
+    robot, path, scene, q0 = moving_case
+    options = {"sample_period": 1.0, "map_step_deg": 6.0}
+    planner, oracle = PathPlanning(**options), OraclePlanning(**options)
+    for controller in (planner, oracle):
+        simulate(
+            robot,
+            path,
+            controller,
+            scene=scene,
+            q0=q0,
+            duration=0.1,
+            progress=False,
+            index_kwargs=CM,
+        )
+    frozen = PathPlanning(**options)
+    frozen.reset(ControlContext(robot, scene.at(0.0), CM, 1 / 30, 0, q0, path))
+    np.testing.assert_array_equal(planner.plan.shapes, frozen.plan.shapes)  # W(0), nothing more
+    differ = 0
+    for j, t in enumerate(oracle.plan.times[1:], start=1):  # the oracle's candidates: the
+        truth = distribution_map(  # peaks of the S map on the true world at t_j
+            robot, path.position(t), "amsip", scene=scene.at(float(t)), step_deg=6.0,
+            branch="best", length_unit=0.01, progress=False,
+        )  # fmt: skip
+        peaks = [float(peak.value) for peak in truth.peaks(oracle.candidate_count)]
+        np.testing.assert_allclose([v for _, v in oracle.plan.candidates[j]], peaks)
+        differ += not np.allclose(
+            [v for _, v in planner.plan.candidates[j]], peaks, rtol=0.0, atol=1e-9
+        )
+    assert differ >= 1  # the planner's own candidates ignore what appears and moves later
+
+
+def test_the_oracle_plan_has_the_fewest_colliding_or_too_fast_transitions(moving_case):
+    import itertools
+
+    from avoidman.control import OraclePlanning
+    from avoidman.sim.loop import simulate
+
+    robot, path, scene, q0 = moving_case
+    oracle = OraclePlanning(sample_period=1.0, map_step_deg=6.0)
+    simulate(robot, path, oracle, scene=scene, q0=q0, duration=0.1, progress=False, index_kwargs=CM)
+    plan, limit = oracle.plan, oracle.max_joint_speed * oracle.sample_period
+
+    def bad(start, end, t0):
+        """Too fast, or colliding at a control period between the samples (brute force)."""
+        step = shape_error(robot, end, start)
+        if np.max(np.abs(step)) > limit:
+            return True
+        for f in np.arange(1, 30) / 30.0:
+            tips = robot.tip_positions(start + f * step)
+            if scene.at(t0 + f * oracle.sample_period).in_collision(tips[None])[0]:
+                return True
+        return False
+
+    shapes = [[c for c, _ in found] for found in plan.candidates]
+    flags = [
+        np.array([[bad(a, b, float(plan.times[j - 1])) for b in shapes[j]] for a in shapes[j - 1]])
+        for j in range(1, len(shapes))
+    ]
+    fewest = min(
+        sum(flags[j][chain[j], chain[j + 1]] for j in range(len(flags)))
+        for chain in itertools.product(*[range(len(c)) for c in shapes])
+    )
+    chosen = sum(
+        bad(plan.shapes[j - 1], plan.shapes[j], float(plan.times[j - 1]))
+        for j in range(1, plan.times.size)
+    )
+    assert chosen == fewest

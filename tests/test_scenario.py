@@ -12,7 +12,7 @@ from avoidman.scenario import ScenarioError, available_scenarios, load_scenario
 from avoidman.scene import Box, Polygon
 from avoidman.sim import PA10Path, Polyline
 
-BUNDLED = ("pa10_corner", "planar_steps")
+BUNDLED = ("pa10_corner", "pa10_moving", "planar_moving", "planar_popup", "planar_steps")
 CORNERS_CM = [[10, 140], [85, 140], [85, 215], [160, 215], [160, 140], [235, 140]]
 
 
@@ -151,7 +151,7 @@ def test_an_unknown_name_lists_the_bundled_scenarios():
         ScenarioError, match=r"unknown scenario 'planar_step'.*did you mean 'planar_steps'"
     ):
         load_scenario("planar_step")
-    with pytest.raises(ScenarioError, match="pa10_corner, planar_steps"):
+    with pytest.raises(ScenarioError, match="pa10_corner, pa10_moving, planar_moving"):
         load_scenario("nothing_like_it")
 
 
@@ -450,6 +450,79 @@ MALFORMED = [
         r"must have 3 numbers, got 2",
     ),
     (
+        "waypoint times that do not increase",
+        edit(
+            VALID,
+            "vertices = [[100, 0], [200, 0], [200, 100], [100, 100]]",
+            "vertices = [[100, 0], [200, 0], [200, 100], [100, 100]]\n"
+            '[objects.motion]\ntype = "waypoints"\ntimes = [0, 5, 5]\n'
+            "translations = [[0, 0], [1, 0], [2, 0]]",
+        ),
+        "objects[0].motion.times",
+        r"strictly increasing, got times\[1\] = 5 s and times\[2\] = 5 s",
+    ),
+    (
+        "an object that vanishes before it appears",
+        edit(VALID, 'name = "block"', 'name = "block"\nt_on = 8.0\nt_off = 3.0'),
+        "objects[0].t_on",
+        r"must appear before it vanishes, got t_on = 8 s >= t_off = 3 s",
+    ),
+    (
+        "an unknown motion type",
+        edit(VALID, 'name = "block"', 'name = "block"\nmotion = { type = "spiral" }'),
+        "objects[0].motion.type",
+        r"unknown motion type 'spiral'; choose one of constant, waypoints",
+    ),
+    (
+        "a planar velocity with three numbers",
+        edit(
+            VALID,
+            'name = "block"',
+            'name = "block"\nmotion = { type = "constant", velocity = [1, 0, 0] }',
+        ),
+        "objects[0].motion.velocity",
+        r"must have 2 numbers, got 3",
+    ),
+    (
+        "translations that do not match the times",
+        edit(
+            VALID,
+            'name = "block"',
+            'name = "block"\nmotion = { type = "waypoints", times = [0, 1], '
+            "translations = [[0, 0]] }",
+        ),
+        "objects[0].motion.translations",
+        r"one displacement per time \(2\), got 1",
+    ),
+    (
+        "a negative field-of-view radius",
+        VALID + "\n[camera]\nfov_radius = -5\n",
+        "camera.fov_radius",
+        r"must be >= 0, got -5",
+    ),
+    (
+        "a field of view that is neither a radius nor all",
+        VALID + '\n[camera]\nfov = "some"\n',
+        "camera.fov",
+        r'must be "all"',
+    ),
+    (
+        "a camera with a radius and fov = all",
+        VALID + '\n[camera]\nfov = "all"\nfov_radius = 5\n',
+        "camera.fov_radius",
+        r"exactly one of 'fov_radius'",
+    ),
+    (
+        "a moving object that runs into the path",
+        edit(
+            VALID,
+            'name = "block"',
+            'name = "block"\nmotion = { type = "constant", velocity = [0, 10] }',
+        ),
+        "path",
+        r"the path enters object 'block' at t = 5\d* s",
+    ),
+    (
         "lengths for a robot that has its own",
         edit(PA10, 'name = "pa10"', 'name = "pa10"\nlengths = [1, 1]'),
         "robot.lengths",
@@ -533,3 +606,84 @@ def test_base_yaw_turns_tips_and_jacobians():
     np.testing.assert_allclose(turned.jacobians(q[0]), flip @ robot.jacobians(q[0]), atol=1e-12)
     with pytest.raises(ValueError, match="base pose"):
         am.load_robot("pa10", base_yaw_deg=float("nan"))
+
+
+# ----------------------------------------------------------------------------- moving worlds
+
+
+def test_a_file_with_moving_objects_and_a_camera_loads_in_si_units(tmp_path):
+    text = edit(
+        VALID,
+        'name = "block"',
+        'name = "block"\nt_on = 1.0\nt_off = 9.0\n'
+        'motion = { type = "constant", velocity = [2, -1], angular_velocity_deg = 10 }',
+    )
+    file = tmp_path / "moving.toml"
+    file.write_text(text + "\n[camera]\nfov_radius = 30\nhorizon = 5\n", encoding="utf-8")
+    scenario = load_scenario(file)
+    assert scenario.scene.moving
+    assert scenario.fov.radius == pytest.approx(0.3) and scenario.fov.horizon == 5.0
+    assert scenario.scene.at(0.5).objects == ()
+    (twist,) = scenario.scene.velocity_at(2.0)
+    np.testing.assert_allclose(twist.linear, [0.02, -0.01, 0.0])
+    np.testing.assert_allclose(twist.angular, [0.0, 0.0, math.radians(10)])
+    block = scenario.scene.at(4.0).objects[0]
+    assert block.area == pytest.approx(1.0)  # 100 cm x 100 cm, turned and carried
+    np.testing.assert_allclose(block.vertices.mean(axis=0), [1.58, 0.46])
+    all_seen = tmp_path / "all.toml"
+    all_seen.write_text(VALID + '\n[camera]\nfov = "all"\n', encoding="utf-8")
+    assert load_scenario(all_seen).fov is None
+    assert load_scenario(tmp_path / "moving.toml").scene.objects[0].t_off == 9.0
+
+
+def test_waypoint_motions_of_3d_objects_read_rotation_vectors_in_degrees(tmp_path):
+    text = edit(
+        PA10,
+        "size = [0.2, 0.2, 0.2]",
+        'size = [0.2, 0.2, 0.2]\n[objects.motion]\ntype = "waypoints"\ntimes = [0, 10]\n'
+        "translations = [[0, 0, 0], [0, 0, -0.2]]\nrotations_deg = [[0, 0, 0], [0, 0, 90]]",
+    )
+    file = tmp_path / "box.toml"
+    file.write_text(text, encoding="utf-8")
+    box = load_scenario(file).scene.at(5.0).objects[0]
+    np.testing.assert_allclose(box.center[2], 0.4)
+    np.testing.assert_allclose(
+        box.rotation[:2, :2], [[0.7071068, -0.7071068], [0.7071068, 0.7071068]], atol=1e-7
+    )
+
+
+def test_planar_popup_is_the_world_of_planar_steps_in_five_blocks(steps):
+    popup = load_scenario("planar_popup")
+    assert not popup.scene.moving and popup.fov.radius == pytest.approx(0.4)
+    assert [o.name for o in popup.scene.objects] == [
+        "left",
+        "lip_b",
+        "recess_top",
+        "lip_e",
+        "right",
+    ]
+    rng = np.random.default_rng(0)
+    points = rng.uniform([-1.2, 1.0], [3.3, 2.8], (20000, 2))
+    mine, theirs = popup.scene.signed_distance(points), steps.scene.signed_distance(points)
+    np.testing.assert_array_equal(mine <= 0, theirs <= 0)
+    outside = theirs > 0
+    np.testing.assert_allclose(mine[outside], theirs[outside], atol=1e-12)
+
+
+def test_planar_moving_aims_its_disc_at_the_static_optimum_link_4_at_42_s(steps):
+    moving = load_scenario("planar_moving")
+    assert moving.scene.moving and [o.name for o in moving.scene.at(10.0).objects] == ["overhang"]
+    disc = moving.scene.at(42.0).objects[1]
+    np.testing.assert_allclose(disc.vertices.mean(axis=0), [1.472, 0.985], atol=1e-5)
+    (_, twist) = moving.scene.velocity_at(40.0)
+    assert np.linalg.norm(twist.linear) == pytest.approx(0.075, rel=1e-5)  # file rounding
+    np.testing.assert_array_equal(moving.path.points, steps.path.points)
+
+
+def test_pa10_moving_passes_its_ball_through_the_static_optimum_elbow_at_30_s(corner):
+    moving = load_scenario("pa10_moving")
+    ball = moving.scene.at(30.0).objects[1]
+    np.testing.assert_allclose(ball.center, [-0.425, 0.058, 0.451], atol=2e-4)
+    (_, twist) = moving.scene.velocity_at(0.0)
+    assert np.linalg.norm(twist.linear) == pytest.approx(0.05, rel=1e-4)
+    assert moving.fov.radius == pytest.approx(0.3) and moving.fov.horizon == 15.0

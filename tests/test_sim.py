@@ -135,3 +135,130 @@ def test_a_start_off_the_path_is_refused(planar_case):
     robot, path, _ = planar_case
     with pytest.raises(ValueError, match="away from the path start"):
         simulate(robot, path, NoPreview(), q0=np.zeros(4), duration=1.0, progress=False)
+
+
+# ----------------------------------------------------------------------------- moving worlds
+
+
+def _square(center, half, name):
+    c = np.asarray(center, float)
+    return Polygon(c + half * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]), name=name)
+
+
+@pytest.fixture(scope="module")
+def hidden_world():
+    """A planar arm, a path along y = 1 m, and objects the camera (0.25 m) sees at some times
+    only: one beside the path ahead, one that appears later, one far from the path that moves
+    in, and one never seen (far below the path, near the base's side)."""
+    from avoidman.scene import ConstantVelocity, DynamicScene, MovingObject
+
+    robot = am.load_robot("planar", lengths=[1, 1, 1, 1], load_geometry=False)
+    path = Polyline(np.array([[0.6, 1.0], [1.6, 1.0]]), speed=0.1)
+    scene = DynamicScene(
+        [
+            _square([1.3, 1.25], 0.05, "ahead"),  # 0.2 m off the path at x = 1.3
+            MovingObject(_square([0.9, 1.2], 0.03, "late"), t_on=1.5),
+            MovingObject(_square([0.95, 2.0], 0.05, "falling"), ConstantVelocity([0.0, -0.2])),
+            _square([-1.2, -0.8], 0.1, "hidden"),
+        ],
+        PotentialShells(0.05),
+    )
+    return robot, path, scene
+
+
+def brute_visible(obj, path, t, horizon, radius, samples=3000):
+    """Visibility by a dense sampling of r_d([t, t + horizon]) (independent of sim.fov)."""
+    times = np.linspace(t, min(t + horizon, path.duration), samples)
+    return float(np.min(obj.signed_distance(path.position(times)))) <= radius
+
+
+def shapes_reachable(root):
+    import gc
+
+    from avoidman.scene import Box, Mesh, Sphere
+
+    seen, stack, found = set(), [root], []
+    while stack:
+        obj = stack.pop()
+        if id(obj) in seen or isinstance(obj, (type, np.ndarray, str, bytes, int, float)):
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, (Polygon, Box, Sphere, Mesh)):
+            found.append(obj)
+        stack.extend(gc.get_referents(obj))
+    return found
+
+
+class Probe(NoPreview):
+    """An on-line controller that records every working object it can reach."""
+
+    name = "probe"
+    horizon = 3.0
+
+    def reset(self, context):
+        super().reset(context)
+        self.log = [(0.0, shapes_reachable(context))]
+
+    def command(self, t, q, window, state=None):
+        window.predict(t + self.horizon)
+        self.log.append((t, shapes_reachable(window) + shapes_reachable(self)))
+        return super().command(t, q, window, state)
+
+
+def test_nothing_unseen_reaches_an_on_line_controller(hidden_world):
+    from avoidman.sim.fov import PathFieldOfView
+
+    robot, path, scene = hidden_world
+    probe = Probe()
+    fov = PathFieldOfView(0.25)
+    q0 = am.optimize.planar_ik(np.ones(4), np.array([0.4, 1.2]), path.position(0.0))[0]
+    log = simulate(robot, path, probe, scene=scene, fov=fov, q0=q0, duration=4.0, progress=False)
+    names_seen = set()
+    for t, reached in probe.log:
+        world = {o.name: o for o in scene.at(t).objects}
+        for shape in reached:
+            truth = world[shape.name]  # present at t, so not something that has not appeared
+            assert brute_visible(truth, path, t, probe.horizon, 0.25), (t, shape.name)
+            names_seen.add(shape.name)
+    assert names_seen == {"ahead", "late", "falling"}  # each seen at some time, "hidden" never
+    counts = {len({s.name for s in r}) for _, r in probe.log}
+    assert max(counts) >= 2 and log.visible_objects.max() >= 2
+
+
+def test_off_line_controllers_get_the_world_at_t0_and_the_oracle_the_true_one(hidden_world):
+    robot, path, scene = hidden_world
+
+    class Offline(NoPreview):
+        name = "offline probe"
+        offline = True
+
+    class Oracle(Offline):
+        name = "oracle probe"
+        oracle = True
+
+    q0 = am.optimize.planar_ik(np.ones(4), np.array([0.4, 1.2]), path.position(0.0))[0]
+    offline, oracle = Offline(), Oracle()
+    for controller in (offline, oracle):
+        simulate(robot, path, controller, scene=scene, q0=q0, duration=0.2, progress=False)
+    known = offline.context.scene
+    assert sorted(o.name for o in known.objects) == ["ahead", "falling", "hidden"]  # no "late"
+    assert not known.moving and known.at(3.0) is known  # frozen at its t = 0 poses
+    assert oracle.context.scene is scene
+
+
+def test_collisions_are_measured_against_the_true_moving_world(hidden_world):
+    from avoidman.scene import ConstantVelocity, DynamicScene, MovingObject
+
+    robot, path, _ = hidden_world
+    q0 = am.optimize.planar_ik(np.ones(4), np.array([0.4, 1.2]), path.position(0.0))[0]
+    tips = robot.tip_positions(q0)
+    joint = tips[2, :2]  # a disc that drives into the standing arm's joint 2 at t = 1 s
+    disc = MovingObject(_square(joint + [0.3, 0.0], 0.05, "ram"), ConstantVelocity([-0.3, 0.0]))
+    scene = DynamicScene([disc], PotentialShells(0.05))
+    log = simulate(robot, path, NoPreview(), scene=scene, q0=q0, duration=2.0, progress=False)
+    first = log.summary()["first_collision_time_s"]
+    # its edge starts 0.25 m from joint 2, beyond the shells (0.15 m), and closes at 0.3 m/s
+    assert not log.collided[0] and log.U[0] == 0.0
+    assert first is not None and 0.3 < first <= 0.25 / 0.3 + 1e-9
+    assert log.collisions[0].object_name == "ram"
+    assert log.U[round(first * 30)] <= -40000.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,6 +121,7 @@ class PathPlanning(Controller):
         path = context.path
         self.symmetries = shape_symmetries(context.robot)
         times = np.arange(0.0, path.duration + 1e-9, self.sample_period)
+        self.sample_times = times
         samples = tqdm(times, desc="planning", disable=not self.progress, leave=False)
         if context.robot.planar_lengths is not None:
             candidates = [
@@ -203,7 +205,7 @@ class PathPlanning(Controller):
                 found += self._continuations(
                     ga, robot, free, candidates[-1], score, found, target, world
                 )
-                table = self._transitions(robot, candidates[-1], found, score)
+                table = self._transitions(robot, candidates[-1], found, score, self.sample_times[j])
                 score = np.max(table, axis=1)
             candidates.append(found)
         return candidates
@@ -225,9 +227,14 @@ class PathPlanning(Controller):
                 out.append((q[k], float(fitness[k])))
         return out
 
-    def _transitions(self, robot, previous, current, score):
+    def _transitions(self, robot, previous, current, score, t_end=None):
         """DP table: ``[a, b]`` = best total ending in ``previous[b]`` (``score[b]``), then
-        ``current[a]``, less the jump between them (and a large penalty beyond ω_max Δt)."""
+        ``current[a]``, less the jump between them (and a large penalty beyond ω_max Δt).
+
+        With ``t_end`` (the time of ``current``) in a moving world, a transition whose linear
+        interpolation collides with the world at a control period inside the sample period
+        (the times at which the loop measures collisions) is penalised as well: two collision-free samples do not make
+        a collision-free motion when an object moves across the gap between them."""
         limit = self.max_joint_speed * self.sample_period
         penalty = 1e12
         table = np.empty((len(current), len(previous)))
@@ -235,13 +242,34 @@ class PathPlanning(Controller):
             for b, (prior, _) in enumerate(previous):
                 jump = np.max(np.abs(shape_error(robot, shape, prior)))
                 table[a, b] = score[b] + value - (penalty if jump > limit else 0.0) - jump
+        world = getattr(self.context, "scene", None)
+        if t_end is not None and world is not None and world.moving:
+            table[self._sweep_collides(robot, previous, current, t_end)] -= penalty
         return table
+
+    def _sweep_collides(self, robot, previous, current, t_end):
+        """(len(current), len(previous)) booleans: the interpolated motion from ``previous[b]``
+        to ``current[a]`` collides with the true world at an intermediate time."""
+        start = np.array([shape for shape, _ in previous])
+        end = np.array([shape for shape, _ in current])
+        steps = shape_error(robot, end[:, None, :], start[None, :, :])  # (A, B, n)
+        hits = np.zeros(steps.shape[:2], dtype=bool)
+        checks = max(1, math.ceil(self.sample_period / self.context.dt - 1e-9))
+        for k in range(1, checks):
+            fraction = k / checks
+            t = t_end - (1.0 - fraction) * self.sample_period
+            shapes = start[None, :, :] + fraction * steps
+            tips = robot.tip_positions(shapes.reshape(-1, robot.n))
+            hits |= self.context.scene.at(t).in_collision(tips).reshape(hits.shape)
+        return hits
 
     def _dynamic_programming(self, robot, candidates):
         score = [np.array([value for _, value in candidates[0]])]
         back = []
         for j in range(1, len(candidates)):
-            table = self._transitions(robot, candidates[j - 1], candidates[j], score[-1])
+            table = self._transitions(
+                robot, candidates[j - 1], candidates[j], score[-1], self.sample_times[j]
+            )
             back.append(np.argmax(table, axis=1))
             score.append(np.max(table, axis=1))
         choice = [int(np.argmax(score[-1]))]
