@@ -39,7 +39,7 @@ seconds, radians). Schema (``*`` = required; every table rejects keys it does no
 
     [objects.motion]                   a rigid motion of that object (default: it stands still),
                                        about its reference point, the centre of its bounding box
-                                       as given (docs/theory.md §8)
+                                       as given (docs/theory.md §9)
     type = "constant"               *  "constant" | "waypoints"
     velocity = [vx, vy]                constant *: length_unit per second (3-D: [vx, vy, vz])
     angular_velocity_deg = 10.0        constant: deg/s about z (3-D: [wx, wy, wz]), default 0

@@ -142,7 +142,7 @@ class PathPlanning(Controller):
     def _world(context, t: float):
         """The scene a sample at time t is planned on: ``context.scene.at(t)``. The loop gives a
         planner the world as known at t = 0 (a static scene, the same at every t), and the
-        oracle the true time-varying one (docs/theory.md §8)."""
+        oracle the true time-varying one (docs/theory.md §9)."""
         return None if context.scene is None else context.scene.at(t)
 
     @staticmethod
@@ -303,7 +303,7 @@ class OraclePlanning(PathPlanning):
 
     The same planner as :class:`PathPlanning` (the same parameters and defaults), but each
     sample t_j is planned on the true world at t_j, ``scene.at(t_j)``, rather than on the world
-    as known at t = 0 (docs/theory.md §8). For a static scene the two are the same controller.
+    as known at t = 0 (docs/theory.md §9). For a static scene the two are the same controller.
     """
 
     name = "oracle"

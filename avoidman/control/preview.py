@@ -61,7 +61,7 @@ class MultiplePreview(Controller):
     Every period, a 1-step GA with one population per future time runs one generation at
     r_d(t_k^*) (read through the camera window), its AMSIP scored against the camera's
     prediction of the world at t_k^* (``window.predict``: the objects it sees now, carried on at
-    constant velocity, docs/theory.md §8), and offers its best shape q̃_d(t_k^*). A shape
+    constant velocity, docs/theory.md §9), and offers its best shape q̃_d(t_k^*). A shape
     has several joint vectors with the same link tips (and so the same σ, E, U, S: flips of
     roll-pitch-roll groups, joints that move no tip, 2π turns; see
     :mod:`avoidman.kinematics.symmetry`), and the GA may offer any of them: each q̃_d(t_k^*) is
@@ -154,7 +154,7 @@ class MultiplePreview(Controller):
     def command(self, t, q, window, state=None) -> Command:
         times = self.future_times(t)
         targets = np.atleast_2d(window.position(times))
-        # each future shape scored against the world the camera predicts at its time (§8)
+        # each future shape scored against the world the camera predicts at its time (§9)
         scenes = None if window.scene is None else [window.predict(t_k) for t_k in times]
         results = self.ga.step_many(targets, scenes)
         offered = np.array([result.q if result.ok else q for result in results])

@@ -95,7 +95,11 @@ def packed_chain(robot) -> PackedChain:
 
 
 def packed_scene(scene) -> PackedScene | None:
-    """The scene's :class:`PackedScene`, or ``None`` when it holds a mesh (numpy computes those)."""
+    """The scene's :class:`PackedScene`, or ``None`` when it holds a mesh or no object at all
+    (a camera's view of nothing, a world at a time when nothing is present): numpy computes
+    those."""
+    if not scene.objects:
+        return None
     if scene in _scenes:
         return _scenes[scene]
     from ..scene import Box, Polygon, Sphere

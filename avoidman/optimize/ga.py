@@ -294,7 +294,7 @@ class OneStepGA:
             targets: (p, m) one target per slot.
             scenes: ``None`` (the GA's scene), or p scenes, slot k's AMSIP scored against
                 ``scenes[k]`` (e.g. the world a preview controller predicts at its k-th future
-                time, docs/theory.md §8). Only for ``fitness="amsip"``.
+                time, docs/theory.md §9). Only for ``fitness="amsip"``.
 
         Returns:
             p :class:`GAResult`, in slot order.

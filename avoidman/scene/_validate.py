@@ -60,7 +60,7 @@ def check_time(t: object, name: str = "t") -> float:
 
 
 def reference_point(obj) -> np.ndarray:
-    """The reference point of a working object: its bounding box's centre (docs/theory.md §8).
+    """The reference point of a working object: its bounding box's centre (docs/theory.md §9).
 
     Returns:
         Shape ``(3,)``; z = 0 for a polygon.

@@ -24,7 +24,7 @@ _CACHE = 8
 
 
 class MovingObject:
-    r"""A working object with a rigid motion and a presence interval (docs/theory.md §8).
+    r"""A working object with a rigid motion and a presence interval (docs/theory.md §9).
 
     .. math::
 
@@ -156,7 +156,7 @@ def moved(shape: WorkingObject, rotation: np.ndarray, position: np.ndarray, abou
 
 
 class DynamicScene:
-    r"""Working objects that move, appear and vanish; ``at(t)`` is the world at t (docs/theory.md §8).
+    r"""Working objects that move, appear and vanish; ``at(t)`` is the world at t (docs/theory.md §9).
 
     .. math::
 

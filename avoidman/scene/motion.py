@@ -1,4 +1,4 @@
-"""Rigid motions of working objects in time: poses, twists and the motion types (docs/theory.md §8)."""
+"""Rigid motions of working objects in time: poses, twists and the motion types (docs/theory.md §9)."""
 
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ def _z_rotation(angle: float) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Pose:
-    r"""A rigid displacement of an object about its reference point c (docs/theory.md §8).
+    r"""A rigid displacement of an object about its reference point c (docs/theory.md §9).
 
     .. math::
 
@@ -111,7 +111,7 @@ IDENTITY = Pose(_EYE, _ZERO)
 
 @dataclass(frozen=True, eq=False)
 class Twist:
-    r"""The velocity of a rigid object at one time (docs/theory.md §8).
+    r"""The velocity of a rigid object at one time (docs/theory.md §9).
 
     .. math::
 
@@ -203,7 +203,7 @@ def _vector(value, name: str, *, planar_scalar: bool = False) -> np.ndarray:
 
 
 class ConstantVelocity(Motion):
-    r"""Constant linear and angular velocity from the pose as given at t = 0 (docs/theory.md §8).
+    r"""Constant linear and angular velocity from the pose as given at t = 0 (docs/theory.md §9).
 
     .. math::
 
@@ -247,7 +247,7 @@ class ConstantVelocity(Motion):
 
 
 class Waypoints(Motion):
-    r"""Poses at given times, linear in between (docs/theory.md §8).
+    r"""Poses at given times, linear in between (docs/theory.md §9).
 
     .. math::
 
@@ -400,7 +400,7 @@ def _rotation_problem(r: np.ndarray) -> str | None:
 
 
 class FunctionMotion(Motion):
-    r"""A motion given by a Python callable t ↦ pose (docs/theory.md §8).
+    r"""A motion given by a Python callable t ↦ pose (docs/theory.md §9).
 
     The callable returns, for a time t in seconds, a :class:`Pose`, a pair
     ``(rotation, translation)`` (rotation: a 3 × 3 or 2 × 2 matrix or an angle about z in

@@ -55,7 +55,7 @@ class Collision:
 
 
 def still_twist(obj) -> Twist:
-    """The zero twist of an object, about its reference point (docs/theory.md §8)."""
+    """The zero twist of an object, about its reference point (docs/theory.md §9)."""
     zero = np.zeros(3)
     return Twist(zero, zero, reference_point(obj))
 
@@ -161,7 +161,7 @@ class Scene:
 
     @property
     def moving(self) -> bool:
-        """False: nothing in a static scene moves, appears or vanishes (docs/theory.md §8)."""
+        """False: nothing in a static scene moves, appears or vanishes (docs/theory.md §9)."""
         return False
 
     def at(self, t: float) -> Scene:
@@ -187,7 +187,7 @@ class Scene:
 
         Returns:
             One zero :class:`~avoidman.scene.motion.Twist` per object, in object order, about
-            its reference point (docs/theory.md §8).
+            its reference point (docs/theory.md §9).
 
         Raises:
             InputError: ``t`` is not a finite number.

@@ -1,4 +1,4 @@
-"""The camera's field of view: which working objects it sees at time t (docs/theory.md §8)."""
+"""The camera's field of view: which working objects it sees at time t (docs/theory.md §9)."""
 
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ def _box_gap(obj, lo: np.ndarray, hi: np.ndarray) -> float:
 
 
 class PathFieldOfView:
-    r"""A camera moving with the EE: every point within ρ of the visible path (docs/theory.md §8).
+    r"""A camera moving with the EE: every point within ρ of the visible path (docs/theory.md §9).
 
     .. math::
 
@@ -144,7 +144,7 @@ class SensorRegion:
 
         O \cap B(c, \rho) \ne \emptyset \iff \max(d_O(c), 0) \le \rho
 
-    (docs/theory.md §8). For a planar scene the ball is a disc in z = 0.
+    (docs/theory.md §9). For a planar scene the ball is a disc in z = 0.
 
     Args:
         center: c, 2 or 3 coordinates (m).

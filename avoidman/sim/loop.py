@@ -97,7 +97,7 @@ def simulate(
     saturated. Collisions are checked every period and logged with time, link and point;
     the run goes on unless ``stop_on_collision``.
 
-    The world may move (docs/theory.md §8): collisions, U and S are measured every period
+    The world may move (docs/theory.md §9): collisions, U and S are measured every period
     against the true world ``scene.at(t)``. An on-line controller sees it only through its
     camera window (the objects in the field of view ``fov`` at t, and its prediction of them);
     its :class:`~avoidman.control.ControlContext` holds what the camera sees at t = 0. An
@@ -218,7 +218,7 @@ def simulate(
 
 
 def _known_world(controller: Controller, scene, first_window):
-    """What a controller is set up with (docs/theory.md §8): the true scene for an oracle, the
+    """What a controller is set up with (docs/theory.md §9): the true scene for an oracle, the
     world at t = 0 for an off-line controller, what the camera sees at t = 0 for the others."""
     if scene is None:
         return None

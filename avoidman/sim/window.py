@@ -12,7 +12,7 @@ from .fov import check_fov
 
 
 class PreviewWindow:
-    r"""What a camera moving with the EE sees at time t (docs/theory.md §6, §8).
+    r"""What a camera moving with the EE sees at time t (docs/theory.md §6, §9).
 
     **The path.** The controller may read r_d(t*) and ṙ_d(t*) only for
     ``t ≤ t* ≤ t + horizon``; anything else raises :class:`OutsideWindowError`.
