@@ -122,6 +122,7 @@ class PathPlanning(Controller):
         self.symmetries = shape_symmetries(context.robot)
         times = np.arange(0.0, path.duration + 1e-9, self.sample_period)
         self.sample_times = times
+        self.context = context  # the world the transitions are checked in (make_plan is public)
         samples = tqdm(times, desc="planning", disable=not self.progress, leave=False)
         if context.robot.planar_lengths is not None:
             candidates = [

@@ -156,7 +156,10 @@ class MultiplePreview(Controller):
         targets = np.atleast_2d(window.position(times))
         # each future shape scored against the world the camera predicts at its time (§9)
         scenes = None if window.scene is None else [window.predict(t_k) for t_k in times]
-        results = self.ga.step_many(targets, scenes)
+        if scenes is None or all(s is self.context.scene for s in scenes):
+            results = self.ga.step_many(targets)  # a static world the camera sees whole
+        else:
+            results = self.ga.step_many(targets, scenes)
         offered = np.array([result.q if result.ok else q for result in results])
         shapes = self.symmetries.nearest(offered, q)
         # Σ k_k q̃_k − q = Σ k_k (q̃_k − q) as Σ k_k = 1; each difference the short way round
