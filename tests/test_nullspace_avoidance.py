@@ -126,3 +126,30 @@ def test_plural_link_served_has_rank_zero_and_projectors_nest(n, seed, data):
         @ (stages[0].projector @ (np.eye(n) - np.linalg.pinv(first, rcond=1e-9) @ first))[:, None]
     )
     np.testing.assert_allclose(stages[1].matrices, second, atol=1e-8)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(3, 9), seed=st.integers(0, 2**31), heading=st.booleans(), data=st.data())
+def test_stage_projector_spans_the_motions_that_move_neither_the_ee_nor_the_served_tips(
+    n, seed, heading, data
+):
+    jac = random_planar(n, 1, heading, seed)[0]
+    m = jac.shape[-2]
+    order = data.draw(st.lists(st.integers(1, n - 1), max_size=n - 1, unique=True))
+    stages = ns.plural_avoidance_matrices(jac, order)
+    scale = np.linalg.norm(jac[-1], 2)
+    for k, stage in enumerate(stages):
+        stacked = np.vstack([jac[-1], *[jac[link - 1] for link in order[:k]]])
+        _, sigma, vt = np.linalg.svd(stacked)
+        basis = vt[int(np.sum(sigma > 1e-9 * scale)) :].T
+        # the projector is the orthogonal projector onto that null space, whatever the order
+        np.testing.assert_allclose(stage.projector, basis @ basis.T, atol=1e-8)
+        assert ns.projector_rank(stage.projector) == basis.shape[1]
+    assert ns.projector_rank(stages[0].projector) == n - m
+    rng = np.random.default_rng(seed)
+    result = ns.realize(jac, rng.normal(size=m), [(link, np.zeros(m)) for link in order])
+    assert result.redundancy == ns.projector_rank(stages[-1].projector)
+    assert [v.rank for v in result.verdicts] == [
+        int(np.linalg.matrix_rank(stages[k].matrices[link - 1], tol=1e-9 * scale))
+        for k, link in enumerate(order)
+    ]

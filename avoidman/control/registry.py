@@ -10,7 +10,7 @@ from ..errors import InputError
 from .base import Controller
 
 #: Modules that define and register controllers, imported on the first lookup.
-CONTROLLER_MODULES = ("preview", "planning")
+CONTROLLER_MODULES = ("preview", "planning", "stoppage")
 
 _REGISTRY: dict[str, type[Controller]] = {}
 _loaded = False

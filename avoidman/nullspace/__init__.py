@@ -6,6 +6,7 @@ from .avoidance import (
     first_avoidance_matrices,
     next_stage,
     plural_avoidance_matrices,
+    projector_rank,
     tolerance_for,
 )
 from .ellipsoid import (
@@ -55,6 +56,7 @@ __all__ = [
     "part_non_singular",
     "plural_avoidance_matrices",
     "predicted_rank_bands",
+    "projector_rank",
     "pseudo_inverse",
     "range_projector",
     "rank_tolerance",

@@ -105,9 +105,24 @@ def plural_avoidance_matrices(
 
 def avoidance_velocity_term(
     matrix: np.ndarray, delta: np.ndarray, tolerance: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-norm ¹l = ¹M⁺ Δ and the realizable part ¹M ¹M⁺ Δ (= Σ u_j u_jᵀ Δ), batched."""
-    pinv, _ = pseudo_inverse(matrix, tolerance)
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-norm ¹l = ¹M⁺ Δ, the realizable part ¹M ¹M⁺ Δ (= Σ u_j u_jᵀ Δ) and rank ¹M,
+    batched."""
+    pinv, rank = pseudo_inverse(matrix, tolerance)
     l_min = np.einsum("...ij,...j->...i", pinv, delta)
     realized = np.einsum("...ij,...j->...i", range_projector(matrix, tolerance), delta)
-    return l_min, realized
+    return l_min, realized, rank
+
+
+def projector_rank(projector: np.ndarray) -> np.ndarray:
+    r"""Rank of a stage's projector P_α (...,): the redundancy left after its tasks.
+
+    .. math::
+
+        \operatorname{rank} P_\alpha = \operatorname{tr} P_\alpha
+
+    P_α projects orthogonally onto N(J_n) ∩ N(J_{i_1}) ∩ … (docs/theory.md §3: each factor
+    removes the row space of ᵅM_i, which lies inside R(P_α)), so its eigenvalues are 0 or 1 and
+    the rounded trace is its rank.
+    """
+    return np.rint(np.trace(projector, axis1=-2, axis2=-1)).astype(int)

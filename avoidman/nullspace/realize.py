@@ -7,7 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .avoidance import avoidance_velocity_term, first_avoidance_matrices, next_stage, tolerance_for
+from .avoidance import (
+    avoidance_velocity_term,
+    first_avoidance_matrices,
+    next_stage,
+    projector_rank,
+    tolerance_for,
+)
 from .projector import pseudo_inverse
 from .rank import DEFAULT_RTOL
 
@@ -25,6 +31,7 @@ class TaskVerdict:
         delta: the avoidance velocity Δᵅṙ that was asked, (..., m).
         realized: its realizable projection ᵅM ᵅM⁺ Δ, (..., m).
         residual: ``Δ − ᵅM ᵅM⁺ Δ``, (..., m).
+        rank: rank of the task's matrix ᵅM (...,): m (complete) realizes any Δ, 0 none.
     """
 
     link: int
@@ -32,20 +39,35 @@ class TaskVerdict:
     delta: np.ndarray
     realized: np.ndarray
     residual: np.ndarray
+    rank: np.ndarray
 
     def __repr__(self) -> str:
-        return f"TaskVerdict(link={self.link}, status={self.status!r})"
+        return f"TaskVerdict(link={self.link}, status={self.status!r}, rank={self.rank!r})"
 
 
 @dataclass(frozen=True)
 class Realization:
-    """Joint velocity meeting the EE task and the link tasks in priority order."""
+    """Joint velocity meeting the EE task and the link tasks in priority order.
+
+    Attributes:
+        joint_velocity: q̇, (..., n).
+        verdicts: one :class:`TaskVerdict` per task, in priority order.
+        projector: the projector left after every task, ``L_n ∏_α (I − ᵅM⁺ ᵅM)`` (..., n, n);
+            the next stage's matrices are ``J_j`` times it.
+    """
 
     joint_velocity: np.ndarray
     verdicts: list[TaskVerdict]
+    projector: np.ndarray
+
+    @property
+    def redundancy(self) -> np.ndarray:
+        """Rank of :attr:`projector` (...,): the joint-velocity directions that still move no
+        task; 0 means no redundancy is left."""
+        return projector_rank(self.projector)
 
     def __repr__(self) -> str:
-        return f"Realization(verdicts={self.verdicts!r})"
+        return f"Realization(verdicts={self.verdicts!r}, redundancy={self.redundancy!r})"
 
 
 def realize(
@@ -73,7 +95,8 @@ def realize(
         rtol: rank tolerance.
 
     Returns:
-        A :class:`Realization` with q̇ (..., n) and one :class:`TaskVerdict` per task.
+        A :class:`Realization` with q̇ (..., n), one :class:`TaskVerdict` per task and the
+        projector left after them.
     """
     tolerance = tolerance_for(jacobians, rtol)
     ee_pinv, _ = pseudo_inverse(jacobians[..., -1, :, :], tolerance)
@@ -84,14 +107,14 @@ def realize(
         jacobian = jacobians[..., link - 1, :, :]
         delta = tip_velocity - np.einsum("...ij,...j->...i", jacobian, joint_velocity)
         matrix = stage.matrices[..., link - 1, :, :]
-        l_min, realized = avoidance_velocity_term(matrix, delta, tolerance)
+        l_min, realized, rank = avoidance_velocity_term(matrix, delta, tolerance)
         joint_velocity = joint_velocity + np.einsum("...ij,...j->...i", stage.projector, l_min)
         residual = delta - realized
         verdicts.append(
-            TaskVerdict(link, _status(delta, realized, residual), delta, realized, residual)
+            TaskVerdict(link, _status(delta, realized, residual), delta, realized, residual, rank)
         )
         stage = next_stage(jacobians, stage, link, rtol)
-    return Realization(joint_velocity, verdicts)
+    return Realization(joint_velocity, verdicts, stage.projector)
 
 
 def _status(delta: np.ndarray, realized: np.ndarray, residual: np.ndarray) -> np.ndarray:

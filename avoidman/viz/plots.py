@@ -119,13 +119,43 @@ def draw_planar_arm(
 
 
 def _draw_link_ellipse(ax, analysis, link: int, center, scale: float, alpha: float) -> None:
-    rank = int(analysis.rank[link - 1])
-    if rank == 0:
+    draw_ellipse(ax, analysis.ellipsoid(link), center, scale, link_color(link), alpha)
+
+
+def draw_ellipse(
+    ax,
+    ellipsoid,
+    center,
+    scale: float = 1.0,
+    color="0.3",
+    alpha: float = 0.35,
+    fill: bool = True,
+    lw: float = 1.5,
+    zorder: int = 2,
+) -> None:
+    """One planar ellipsoid at ``center``: a filled ellipse (rank 2), a segment (rank 1), or nothing.
+
+    The drawn set is ``{center + s · U diag(r) u : ‖u‖ ≤ 1}`` with s = ``scale`` and r, U the
+    ellipsoid's radii and rotation (an avoidance ellipsoid, docs/theory.md §3, or a classical
+    manipulability ellipsoid, §4). A segment has length 2 s r_1 along the first axis.
+
+    Args:
+        ax: a matplotlib ``Axes``.
+        ellipsoid: an :class:`~avoidman.nullspace.Ellipsoid` whose first two task rows are x, y.
+        center: (2,) where to draw it, in plotted units.
+        scale: plotted length per unit of the radii.
+        color: edge and fill colour.
+        alpha: fill transparency of a full ellipse (``fill=False``: an outline only).
+        fill: fill a full ellipse.
+        lw: line width of the outline (a segment is drawn ``lw + 2.5`` thick).
+        zorder: drawing order.
+    """
+    if ellipsoid.rank == 0:
         return
-    sigma = analysis.singular_values[link - 1] * scale
-    axes = analysis.axes[link - 1][:2, :2]
-    color = link_color(link)
-    if rank >= 2:
+    sigma = np.asarray(ellipsoid.radii) * scale
+    axes = np.asarray(ellipsoid.rotation)[:2, :2]
+    center = np.asarray(center, dtype=float)[:2]
+    if ellipsoid.rank >= 2:
         angle = np.degrees(np.arctan2(axes[1, 0], axes[0, 0]))
         ax.add_patch(
             Ellipse(
@@ -133,10 +163,10 @@ def _draw_link_ellipse(ax, analysis, link: int, center, scale: float, alpha: flo
                 width=2 * sigma[0],
                 height=2 * sigma[1],
                 angle=angle,
-                facecolor=to_rgba(color, alpha),
+                facecolor=to_rgba(color, alpha) if fill else "none",
                 edgecolor=color,
-                lw=1.5,
-                zorder=2,
+                lw=lw,
+                zorder=zorder,
             )
         )
     else:
@@ -146,9 +176,9 @@ def _draw_link_ellipse(ax, analysis, link: int, center, scale: float, alpha: flo
             [center[1] - half[1], center[1] + half[1]],
             "-",
             color=color,
-            lw=4,
+            lw=lw + 2.5,
             solid_capstyle="butt",
-            zorder=2,
+            zorder=zorder,
         )
 
 
