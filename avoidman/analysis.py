@@ -85,7 +85,10 @@ class AvoidanceAnalysis:
 
     @cached_property
     def stoppable(self) -> np.ndarray:
-        """(n,) whether each link tip can be stopped for every EE velocity."""
+        """(n,) whether each link tip can be stopped for every EE velocity (at a later stage:
+        with the tips of :attr:`done` stopped first, :func:`avoidman.nullspace.stoppable_after`)."""
+        if self.done:
+            return ns.stoppable_after(self.jacobians, self.done, self.rtol)
         return ns.stoppable(self.jacobians, self.rtol)
 
     @cached_property

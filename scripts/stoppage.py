@@ -1,7 +1,7 @@
 """Stoppage of intermediate links near a circular obstacle, planar 7-link arm (docs/theory.md §3, §7).
 
     python scripts/stoppage.py --case 7.10|7.11 [--out DIR] [--json FILE] [--pivot LAMBDA]
-        [--duration S] [--scan START:STOP:STEP]
+        [--duration S] [--export-html FILE] [--scan START:STOP:STEP]
 
 The thesis's chapter 7 (Figs 7.10, 7.11): a planar 7-link arm with 0.2 m links (task xy)
 starts at q0 = (1.57, −0.532, −0.532, −0.532, −0.532, −0.532, −0.532) rad beside a circular
@@ -41,7 +41,9 @@ every stage: row k is the k-th stop, column α the α-th stage, after the first 
 tasks), ``timeline.png`` (tip distances from the centre in units of r with the 1.25 r line,
 the redundancy left and the EE error over time). ``--json FILE`` writes
 ``{"stops": [{"link": i, "time_s": t}, ...], "final_ranks": [...]}`` with the events and
-comparison besides. ``--scan`` prints the stop order for a range of λ instead of one run.
+comparison besides. ``--export-html FILE`` records the run as one self-contained HTML replay
+(as ``avoidman simulate --export-html``); ``--scan`` prints the stop order for a range of λ
+instead of one run.
 """
 
 from __future__ import annotations
@@ -267,6 +269,19 @@ def figure_timeline(log, controller, center, path) -> None:
     save_figure(figure, path)
 
 
+def recording_viewer(robot, scene, path_obj, duration: float):
+    """A headless meshcat viewer recording the run: the replay ``avoidman simulate
+    --export-html`` writes for a scenario."""
+    from avoidman.viz.meshcat import Viewer
+
+    viewer = Viewer(robot, live=False, quiet=True)
+    viewer.show_scene(scene)
+    points = path_obj.position(np.linspace(0.0, duration, 400))
+    viewer.show_path(np.column_stack([points, np.zeros(len(points))]))
+    viewer.start_recording(fps=30)
+    return viewer
+
+
 def scan(case: str, spec: str, duration: float, progress: bool = True) -> int:
     """Print the stop order for each pivot λ of ``START:STOP:STEP`` (the sensitivity table)."""
     try:
@@ -295,6 +310,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", default=None, help="write the stops and final ranks to FILE")
     parser.add_argument("--pivot", type=float, default=PIVOT, help="λ of the circle's pivot λ c")
     parser.add_argument("--duration", type=float, default=None, help="seconds (7.10: 40, 7.11: 15)")
+    parser.add_argument("--export-html", default=None, metavar="FILE", help="HTML replay")
     parser.add_argument(
         "--scan",
         default=None,
@@ -314,7 +330,13 @@ def main(argv=None) -> int:
     out = Path(args.out or f"out/stoppage/{args.case}")
     out.mkdir(parents=True, exist_ok=True)
     center = np.array(CASES[args.case])
-    robot, _, log, controller = run(args.case, args.pivot, args.duration, progress=not args.quiet)
+    viewer = None
+    if args.export_html:
+        robot, _, scene, path_obj = setup(args.case, args.pivot, args.duration)
+        viewer = recording_viewer(robot, scene, path_obj, args.duration)
+    robot, _, log, controller = run(
+        args.case, args.pivot, args.duration, viewer, progress=not args.quiet
+    )
     log.save(out)
     rows = stop_rows(log, controller)
     report = controller.report()
@@ -366,6 +388,10 @@ def main(argv=None) -> int:
     (out / "stoppage.json").write_text(json.dumps(data, indent=1) + "\n")
     if args.json:
         Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
+    if viewer is not None:
+        viewer.stop_recording()
+        print(f"wrote the replay {viewer.export_html(args.export_html)}")
+        viewer.close()
     print(f"wrote {out}/")
     return 0
 

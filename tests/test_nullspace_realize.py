@@ -86,3 +86,25 @@ def test_a_stretched_arm_breaks_the_assumption():
     # q2 = q3 = 0 stretches the arm: J_n loses rank, so part-non-singular must not hold
     jac = planar_jacobians(np.array([1.0, 1.0, 1.0]), np.array([0.4, 0.0, 0.0]))
     assert not ns.part_non_singular(jac)
+
+
+@settings(max_examples=20, deadline=None)
+@given(n=st.integers(3, 8), seed=st.integers(0, 2**31), data=st.data())
+def test_stopping_after_earlier_stops_matches_the_verdict_of_a_stop_for_random_ee_velocities(
+    n, seed, data
+):
+    rng = np.random.default_rng(seed)
+    jac = planar_jacobians(rng.uniform(0.2, 1.0, n), rng.uniform(-np.pi, np.pi, (10, n)))
+    held = data.draw(st.lists(st.integers(1, n - 1), max_size=n - 2, unique=True))
+    stoppable = ns.stoppable_after(jac, held)
+    assert np.all(stoppable[:, [s - 1 for s in held]])
+    velocity = rng.normal(size=(10, 2))
+    for link in range(1, n):
+        if link in held:
+            continue
+        tasks = [(s, np.zeros((10, 2))) for s in held] + [(link, np.zeros((10, 2)))]
+        verdict = ns.realize(jac, velocity, tasks).verdicts[-1]
+        # a stoppable link's stop is realized in full for any EE velocity, and the test says
+        # "not stoppable" only where a random EE velocity leaves a residual
+        assert np.all(verdict.status[stoppable[:, link - 1]] == "full")
+        assert np.all(verdict.status[~stoppable[:, link - 1]] != "full")

@@ -30,7 +30,10 @@ def test_circle_path_stays_on_its_circle_and_its_velocity_is_the_derivative():
 def test_case_7_11_stops_links_3_4_5_in_order_and_writes_its_files(tmp_path):
     out = tmp_path / "stops.json"
     code = script.main(
-        ["--case", "7.11", "--out", str(tmp_path), "--json", str(out), "--duration", "9", "--quiet"]
+        [
+            *("--case", "7.11", "--out", str(tmp_path), "--json", str(out), "--duration", "9"),
+            *("--export-html", str(tmp_path / "replay.html"), "--quiet"),
+        ]
     )
     assert code == 0
     data = json.loads(out.read_text())
@@ -41,3 +44,4 @@ def test_case_7_11_stops_links_3_4_5_in_order_and_writes_its_files(tmp_path):
     assert data["max_tracking_error_up_to_last_stop_m"] < 1e-3
     for name in ("stages.png", "timeline.png", "log.npz", "summary.json", "stoppage.json"):
         assert (tmp_path / name).is_file(), name
+    assert (tmp_path / "replay.html").stat().st_size > 100_000

@@ -38,6 +38,13 @@ def register(subparsers) -> None:
         help="also draw the manipulability ellipsoids of J_i",
     )
     parser.add_argument(
+        "--order",
+        nargs="+",
+        default=None,
+        metavar="LINK",
+        help="draw the stage after prioritised tasks on these links ('3 4' or '3,4')",
+    )
+    parser.add_argument(
         "--scale", type=float, default=1.0, help="drawn length per unit singular value (default 1)"
     )
     parser.add_argument(
@@ -73,6 +80,17 @@ def parse_q(values: list[str], n: int, degrees: bool) -> np.ndarray:
     return np.radians(q) if degrees else q
 
 
+def stage_to_show(robot, q: np.ndarray, order) -> object:
+    """The analysis whose ellipsoids ``view`` draws: the first one, or with ``--order`` the
+    stage after the tasks on those links (docs/theory.md §3; a served link has none)."""
+    if order is None:
+        return None  # the viewer analyses q itself
+    from ..analysis import plural
+    from .analyze import parse_order
+
+    return plural(robot, q, parse_order(order, robot.n))[-1]
+
+
 def run(args) -> int:
     from ..kinematics import load_robot
     from ..viz.meshcat import Viewer
@@ -81,6 +99,7 @@ def run(args) -> int:
         raise ValueError(f"--hold must be a number of seconds >= 0, got {args.hold}")
     robot = load_robot(args.robot)
     q = parse_q(args.q, robot.n, args.deg)
+    analysis = stage_to_show(robot, q, args.order)
     viewer = Viewer(
         robot,
         port=args.port,
@@ -90,7 +109,7 @@ def run(args) -> int:
         show_manipulability=args.manipulability,
     )
     try:
-        viewer.display(q, force=True)
+        viewer.display(q, analysis, force=True)
         if args.export_html:
             print(f"wrote {viewer.export_html(args.export_html)}")
         if not viewer.live:

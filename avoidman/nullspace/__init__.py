@@ -31,7 +31,7 @@ from .rank import (
     velocity_scale,
 )
 from .realize import Realization, TaskVerdict, realize
-from .stopping import stoppable
+from .stopping import stoppable, stoppable_after
 from .svd import compact_svd, left_singular_vectors, singular_values
 
 __all__ = [
@@ -63,6 +63,7 @@ __all__ = [
     "realize",
     "singular_values",
     "stoppable",
+    "stoppable_after",
     "tolerance_for",
     "unit_ball_volume",
     "velocity_scale",

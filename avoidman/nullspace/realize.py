@@ -17,7 +17,7 @@ from .avoidance import (
 from .projector import pseudo_inverse
 from .rank import DEFAULT_RTOL
 
-#: A task whose residual is below this fraction of its avoidance velocity is realized fully.
+#: A task whose residual is below this fraction of its velocity scale is realized fully.
 REALIZED_RTOL = 1e-8
 
 
@@ -103,22 +103,37 @@ def realize(
     joint_velocity = np.einsum("...ij,...j->...i", ee_pinv, ee_velocity)
     stage = first_avoidance_matrices(jacobians, rtol)
     verdicts = []
+    ee_speed = np.linalg.norm(ee_velocity, axis=-1)
     for link, tip_velocity in link_tasks:
         jacobian = jacobians[..., link - 1, :, :]
-        delta = tip_velocity - np.einsum("...ij,...j->...i", jacobian, joint_velocity)
+        induced = np.einsum("...ij,...j->...i", jacobian, joint_velocity)
+        delta = tip_velocity - induced
+        # the velocities Δ is made of: a Δ at their rounding level has nothing to realize
+        scale = np.maximum.reduce(
+            [ee_speed, np.linalg.norm(tip_velocity, axis=-1), np.linalg.norm(induced, axis=-1)]
+        )
         matrix = stage.matrices[..., link - 1, :, :]
         l_min, realized, rank = avoidance_velocity_term(matrix, delta, tolerance)
         joint_velocity = joint_velocity + np.einsum("...ij,...j->...i", stage.projector, l_min)
         residual = delta - realized
         verdicts.append(
-            TaskVerdict(link, _status(delta, realized, residual), delta, realized, residual, rank)
+            TaskVerdict(
+                link, _status(delta, realized, residual, scale), delta, realized, residual, rank
+            )
         )
         stage = next_stage(jacobians, stage, link, rtol)
     return Realization(joint_velocity, verdicts, stage.projector)
 
 
-def _status(delta: np.ndarray, realized: np.ndarray, residual: np.ndarray) -> np.ndarray:
-    size = np.linalg.norm(delta, axis=-1)
+def _status(delta, realized, residual, scale) -> np.ndarray:
+    """``"full"`` where the residual is below ``REALIZED_RTOL`` of the task's velocity scale,
+    ``"none"`` where the realized part is, ``"partial"`` otherwise.
+
+    The scale is the largest of ‖Δ‖, the demanded tip velocity, the tip velocity the earlier
+    terms induce and the EE velocity: a tip that stands still whatever the arm does (a link
+    made rigid by earlier tasks) has a Δ of rounding noise, and its task is met.
+    """
+    size = np.maximum(np.linalg.norm(delta, axis=-1), scale)
     threshold = REALIZED_RTOL * np.maximum(size, np.finfo(float).tiny)
     full = np.linalg.norm(residual, axis=-1) <= threshold
     none = np.linalg.norm(realized, axis=-1) <= threshold
