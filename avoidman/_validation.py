@@ -214,10 +214,11 @@ def check_count(value, name: str, *, minimum: int = 0, limit: int | None = None)
     """
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
+    what = f"an integer >= {minimum}"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"{name} must be an integer, got {shown(value)}", name=name)
+        raise InputError(f"{name} must be {what}, got {shown(value)}", name=name)
     if value < minimum:
-        raise InputError(f"{name} must be at least {minimum}, got {value!r}", name=name)
+        raise InputError(f"{name} must be {what}, got {value!r}", name=name)
     if limit is not None and value > limit:
         raise ResourceLimitError(name, int(value), limit)
     return int(value)

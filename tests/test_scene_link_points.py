@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from avoidman.errors import ResourceLimitError
 from avoidman.scene import points_along_links
 
 
@@ -54,6 +55,11 @@ def test_points_are_evenly_spaced_on_each_segment(tips, per_link):
 def test_bad_per_link_is_rejected(per_link):
     with pytest.raises(ValueError, match="per_link must be an integer >= 2"):
         points_along_links(np.zeros((3, 3)), per_link)
+
+
+def test_points_per_link_beyond_the_bound_are_refused_before_any_allocation():
+    with pytest.raises(ResourceLimitError, match="per_link = 10000000 is beyond the bound of 1000"):
+        points_along_links(np.zeros((3, 3)), 10_000_000)
 
 
 @pytest.mark.parametrize("tips", [np.zeros((1, 3)), np.zeros(3), np.zeros((3, 4))])

@@ -206,7 +206,7 @@ def test_bad_box_and_sphere_arguments_are_rejected():
         Box([0, 0, 0], [1.0, 1.0, 1.0], rotation=2.0 * np.eye(3))
     with pytest.raises(ValueError, match="finite"):
         Sphere([0.0, np.nan, 0.0], 1.0)
-    with pytest.raises(ValueError, match="radius must be a positive number"):
+    with pytest.raises(ValueError, match="radius must be a finite positive number"):
         Sphere([0.0, 0.0, 0.0], -1.0)
     with pytest.raises(ValueError, match=r"points must have shape \(\.\.\., 3\)"):
         Sphere([0.0, 0.0, 0.0], 1.0).signed_distance([[0.0, 0.0]])

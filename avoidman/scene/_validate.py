@@ -1,30 +1,11 @@
-"""Boundary checks shared by the scene modules: arrays of finite coordinates."""
+"""Boundary checks shared by the scene modules: arrays of points, times, reference points."""
 
 from __future__ import annotations
 
-import math
-import numbers
-
 import numpy as np
 
-from .._validation import as_float_array, check_finite
+from .._validation import check_number, finite_array
 from ..errors import InputError
-
-
-def as_finite_array(value: object, name: str) -> np.ndarray:
-    """Convert ``value`` to a float array and check that every entry is finite.
-
-    Args:
-        value: Anything ``numpy.asarray`` turns into a numeric array.
-        name: The argument's name, used in error messages.
-
-    Returns:
-        The value as a float64 array (not copied when it already is one).
-
-    Raises:
-        ValueError: If ``value`` is not numeric or holds NaN or infinity.
-    """
-    return check_finite(as_float_array(value, name, "an array of real numbers"), name)
 
 
 def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:
@@ -39,12 +20,12 @@ def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.nd
         The points as a float64 array of shape ``(..., d)``.
 
     Raises:
-        ValueError: If the shape is wrong or an entry is not finite.
+        InputError: If the shape is wrong or an entry is not real and finite.
     """
-    arr = as_finite_array(value, name)
+    arr = finite_array(value, name)
     if arr.ndim < 1 or arr.shape[-1] not in dims:
         expected = " or ".join(f"(..., {d})" for d in dims)
-        raise ValueError(f"{name} must have shape {expected}, got {arr.shape}")
+        raise InputError(f"{name} must have shape {expected}, got {arr.shape}", name=name)
     return arr
 
 
@@ -54,9 +35,7 @@ def check_time(t: object, name: str = "t") -> float:
     Raises:
         InputError: If ``t`` is not a real number or not finite.
     """
-    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(float(t)):
-        raise InputError(f"must be a finite number of seconds, got {t!r}", name=name)
-    return float(t)
+    return check_number(t, name, "seconds")
 
 
 def reference_point(obj) -> np.ndarray:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
+from avoidman._validation import check_count
+from avoidman.errors import InputError
 from avoidman.scene._validate import as_points
+
+#: Most points per link (a bound on memory: points × links × configurations × 3 floats).
+MAX_POINTS_PER_LINK = 1000
 
 
 def points_along_links(tips: object, per_link: int = 10) -> np.ndarray:
@@ -32,21 +35,17 @@ def points_along_links(tips: object, per_link: int = 10) -> np.ndarray:
         Array of shape ``(..., n, N, d)``; entry ``[..., i - 1, j]`` is :math:`s_{ij}`.
 
     Raises:
-        ValueError: If ``tips`` has the wrong shape or is not finite, or ``per_link`` is not an
+        InputError: If ``tips`` has the wrong shape or is not finite, or ``per_link`` is not an
             integer >= 2.
     """
-    if (
-        isinstance(per_link, bool)
-        or not isinstance(per_link, numbers.Integral)
-        or int(per_link) < 2
-    ):
-        raise ValueError(f"per_link must be an integer >= 2, got {per_link!r}")
+    per_link = check_count(per_link, "per_link", minimum=2, limit=MAX_POINTS_PER_LINK)
     r = as_points(tips, "tips")
     if r.ndim < 2 or r.shape[-2] < 2:
-        raise ValueError(
-            f"tips must have shape (..., n + 1, {r.shape[-1]}) with n >= 1 links, got {r.shape}"
+        raise InputError(
+            f"tips must have shape (..., n + 1, {r.shape[-1]}) with n >= 1 links, got {r.shape}",
+            name="tips",
         )
-    return _points_along_links(r, int(per_link))
+    return _points_along_links(r, per_link)
 
 
 def _points_along_links(tips: np.ndarray, per_link: int) -> np.ndarray:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from avoidman.scene._validate import as_finite_array, as_points
+from avoidman._validation import finite_array
+from avoidman.errors import InputError
+from avoidman.scene._validate import as_points
 
 # Points are processed in blocks of this many, so that the per-edge temporaries stay in cache.
 _BLOCK = 16384
@@ -35,7 +37,7 @@ class Polygon:
         name: Name of the object, used in collision reports.
 
     Raises:
-        ValueError: If the vertices have the wrong shape, are not finite, repeat a vertex,
+        InputError: If the vertices have the wrong shape, are not finite, repeat a vertex,
             enclose zero area or make a self-intersecting boundary.
         TypeError: If ``name`` is not a string.
     """
@@ -43,16 +45,16 @@ class Polygon:
     def __init__(self, vertices: object, name: str = "object") -> None:
         if not isinstance(name, str):
             raise TypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
-        v = as_finite_array(vertices, "vertices")
+        v = finite_array(vertices, "vertices")
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise ValueError(f"vertices must have shape (k, 2) with k >= 3, got {v.shape}")
+            raise InputError(f"vertices must have shape (k, 2) with k >= 3, got {v.shape}")
         v = np.array(v, dtype=float)  # private copy
         edges = np.roll(v, -1, axis=0) - v
         lengths = np.hypot(edges[:, 0], edges[:, 1])
         if np.any(lengths == 0.0):
             i = int(np.flatnonzero(lengths == 0.0)[0])
             j = (i + 1) % len(v)
-            raise ValueError(
+            raise InputError(
                 f"vertices {i} and {j} of polygon {name!r} coincide at {v[i].tolist()}; "
                 "consecutive vertices must differ (do not repeat the first vertex at the end)"
             )
@@ -62,19 +64,19 @@ class Polygon:
         far = int(np.argmax(np.einsum("ij,ij->i", span, span)))
         off_line = span[far, 0] * span[:, 1] - span[far, 1] * span[:, 0]
         if np.max(np.abs(off_line)) <= 1e-12 * scale**2:
-            raise ValueError(
+            raise InputError(
                 f"polygon {name!r} has zero area: all its vertices are collinear, got {v.tolist()}"
             )
         crossing = _first_self_intersection(v)
         if crossing is not None:
             i, j = crossing
-            raise ValueError(
+            raise InputError(
                 f"polygon {name!r} is self-intersecting: edge {i} ({v[i].tolist()} -> "
                 f"{v[(i + 1) % len(v)].tolist()}) meets edge {j} ({v[j].tolist()} -> "
                 f"{v[(j + 1) % len(v)].tolist()}); the polygon must be simple"
             )
         if abs(area) <= 1e-12 * scale**2:  # pragma: no cover - a simple polygon has area > 0
-            raise ValueError(f"polygon {name!r} has zero area (area {area!r})")
+            raise InputError(f"polygon {name!r} has zero area (area {area!r})")
         if area < 0.0:
             v = v[::-1].copy()
             area = -area
@@ -140,7 +142,7 @@ class Polygon:
             Array of shape ``(...)``.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         pts = as_points(points, "points")
         return self._signed_distance(pts.reshape(-1, pts.shape[-1])).reshape(pts.shape[:-1])
@@ -155,7 +157,7 @@ class Polygon:
             Boolean array of shape ``(...)``; points on the boundary count as inside.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         return self.signed_distance(points) <= 0.0
 

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from avoidman._validation import check_count
+from avoidman.errors import InputError
 from avoidman.scene._validate import as_points, check_time, reference_point
-from avoidman.scene.link_points import _points_along_links
+from avoidman.scene.link_points import MAX_POINTS_PER_LINK, _points_along_links
 from avoidman.scene.motion import Twist
 from avoidman.scene.polygon import Polygon
 from avoidman.scene.shapes import Box, Mesh, Sphere
@@ -84,7 +85,7 @@ class Scene:
     Raises:
         TypeError: If an object is not a working object or ``shells`` is not a
             ``PotentialShells``.
-        ValueError: If there is no object or ``points_per_link`` is not an integer >= 2.
+        InputError: If there is no object or ``points_per_link`` is not an integer >= 2.
     """
 
     def __init__(
@@ -104,7 +105,9 @@ class Scene:
                     f"of them, got {type(objects).__name__}"
                 ) from exc
         if not objs:
-            raise ValueError("objects must hold at least one working object, got none")
+            raise InputError(
+                "objects must hold at least one working object, got none", name="objects"
+            )
         for i, obj in enumerate(objs):
             if not isinstance(obj, _OBJECT_TYPES):
                 raise TypeError(
@@ -117,13 +120,10 @@ class Scene:
             raise TypeError(
                 f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
             )
-        if (
-            isinstance(points_per_link, bool)
-            or not isinstance(points_per_link, numbers.Integral)
-            or int(points_per_link) < 2
-        ):
-            raise ValueError(f"points_per_link must be an integer >= 2, got {points_per_link!r}")
-        self._setup(objs, shells, int(points_per_link), all(isinstance(o, Polygon) for o in objs))
+        points_per_link = check_count(
+            points_per_link, "points_per_link", minimum=2, limit=MAX_POINTS_PER_LINK
+        )
+        self._setup(objs, shells, points_per_link, all(isinstance(o, Polygon) for o in objs))
 
     def _setup(self, objs, shells: PotentialShells, points_per_link: int, planar: bool) -> None:
         self._objects = objs
@@ -205,13 +205,15 @@ class Scene:
         d = r.shape[-1]
         if batched:
             if r.ndim < 2 or r.shape[-2] < 2:
-                raise ValueError(
-                    f"tips must have shape (..., n + 1, {d}) with n >= 1 links, got {r.shape}"
+                raise InputError(
+                    f"tips must have shape (..., n + 1, {d}) with n >= 1 links, got {r.shape}",
+                    name="tips",
                 )
         elif r.ndim != 2 or r.shape[0] < 2:
-            raise ValueError(
+            raise InputError(
                 f"tips must have shape (n + 1, {d}) with n >= 1 links (one configuration), "
-                f"got {r.shape}"
+                f"got {r.shape}",
+                name="tips",
             )
         return r
 
@@ -227,7 +229,7 @@ class Scene:
             Array of shape ``(...)``.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         pts = as_points(points, "points", dims=self._dims())
         flat = pts.reshape(-1, pts.shape[-1])
@@ -246,7 +248,7 @@ class Scene:
             Array of shape ``(..., n, N, 3)`` with N = ``points_per_link``.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         return _points_along_links(self._tips(tips), self._points_per_link)
 
@@ -260,7 +262,7 @@ class Scene:
             Array of shape ``(..., n, N)`` with N = ``points_per_link``.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         pts = self.points(tips)
         return self.signed_distance(pts)
@@ -284,7 +286,7 @@ class Scene:
             Array of shape ``(...)``, one potential per configuration.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips)
         reach = self._shells.outer_radius
@@ -308,7 +310,7 @@ class Scene:
             Boolean array of shape ``(...)``.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips)
         flat = r.reshape(-1, *r.shape[-2:])
@@ -332,7 +334,7 @@ class Scene:
             Collisions sorted by link, point index and object order; empty when collision-free.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips, batched=False)
         if not self.in_collision(r[None])[0]:  # the culled test first: most shapes are clear

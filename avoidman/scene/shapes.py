@@ -5,7 +5,9 @@ from __future__ import annotations
 import coal
 import numpy as np
 
-from avoidman.scene._validate import as_finite_array, as_points
+from avoidman._validation import check_positive, finite_array
+from avoidman.errors import InputError
+from avoidman.scene._validate import as_points
 
 # Winding numbers are evaluated on blocks of (points x triangles) of about this many entries.
 _WINDING_BLOCK = 1 << 16
@@ -18,10 +20,7 @@ def _check_name(name: object) -> str:
 
 
 def _vector3(value: object, name: str) -> np.ndarray:
-    v = as_finite_array(value, name)
-    if v.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got {v.shape}")
-    v = v.copy()
+    v = finite_array(value, name, shape=(3,)).copy()
     v.setflags(write=False)
     return v
 
@@ -56,7 +55,7 @@ class _Shape3D:
             Array of shape ``(...)``.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         pts = as_points(points, "points", dims=(3,))
         return self._signed_distance(pts.reshape(-1, 3)).reshape(pts.shape[:-1])
@@ -71,7 +70,7 @@ class _Shape3D:
             Boolean array of shape ``(...)``; points on the surface count as inside.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         return self.signed_distance(points) <= 0.0
 
@@ -102,7 +101,7 @@ class Box(_Shape3D):
         name: Name of the object, used in collision reports.
 
     Raises:
-        ValueError: If an argument has the wrong shape, is not finite, a size is not positive,
+        InputError: If an argument has the wrong shape, is not finite, a size is not positive,
             or the rotation is not a proper rotation matrix.
         TypeError: If ``name`` is not a string.
     """
@@ -118,16 +117,16 @@ class Box(_Shape3D):
         self._center = _vector3(center, "center")
         self._size = _vector3(size, "size")
         if np.any(self._size <= 0.0):
-            raise ValueError(f"size must be positive in every axis, got {self._size.tolist()}")
+            raise InputError(f"size must be positive in every axis, got {self._size.tolist()}")
         if rotation is None:
             r = np.eye(3)
         else:
-            r = as_finite_array(rotation, "rotation")
+            r = finite_array(rotation, "rotation")
             if r.shape != (3, 3):
-                raise ValueError(f"rotation must have shape (3, 3), got {r.shape}")
+                raise InputError(f"rotation must have shape (3, 3), got {r.shape}")
             err = float(np.max(np.abs(r.T @ r - np.eye(3))))
             if err > 1e-9 or np.linalg.det(r) <= 0.0:
-                raise ValueError(
+                raise InputError(
                     "rotation must be a rotation matrix (R^T R = I within 1e-9, det R = +1), "
                     f"got R^T R - I up to {err:.3g} and det R = {np.linalg.det(r):.6g}"
                 )
@@ -202,7 +201,7 @@ class Sphere(_Shape3D):
         name: Name of the object, used in collision reports.
 
     Raises:
-        ValueError: If the centre has the wrong shape or either argument is not finite, or the
+        InputError: If the centre has the wrong shape or either argument is not finite, or the
             radius is not positive.
         TypeError: If ``name`` is not a string.
     """
@@ -210,10 +209,7 @@ class Sphere(_Shape3D):
     def __init__(self, center: object, radius: float, name: str = "sphere") -> None:
         self._name = _check_name(name)
         self._center = _vector3(center, "center")
-        r = as_finite_array(radius, "radius")
-        if r.shape != () or float(r) <= 0.0:
-            raise ValueError(f"radius must be a positive number, got {radius!r}")
-        self._radius = float(r)
+        self._radius = check_positive(radius, "radius", "metres")
         self._setup()
 
     def _setup(self) -> None:
@@ -289,33 +285,33 @@ class Mesh(_Shape3D):
         name: Name of the object, used in collision reports.
 
     Raises:
-        ValueError: If an array has the wrong shape or values, the surface is not closed or not
+        InputError: If an array has the wrong shape or values, the surface is not closed or not
             consistently oriented, or it encloses zero volume.
         TypeError: If ``name`` is not a string.
     """
 
     def __init__(self, vertices: object, triangles: object, name: str = "mesh") -> None:
         self._name = _check_name(name)
-        v = as_finite_array(vertices, "vertices")
+        v = finite_array(vertices, "vertices")
         if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 4:
-            raise ValueError(f"vertices must have shape (v, 3) with v >= 4, got {v.shape}")
+            raise InputError(f"vertices must have shape (v, 3) with v >= 4, got {v.shape}")
         tri = np.asarray(triangles)
         if tri.ndim != 2 or tri.shape[1] != 3 or tri.shape[0] < 4:
-            raise ValueError(f"triangles must have shape (t, 3) with t >= 4, got {tri.shape}")
+            raise InputError(f"triangles must have shape (t, 3) with t >= 4, got {tri.shape}")
         if not np.issubdtype(tri.dtype, np.integer):
-            raise ValueError(f"triangles must hold integer vertex indices, got dtype {tri.dtype}")
+            raise InputError(f"triangles must hold integer vertex indices, got dtype {tri.dtype}")
         tri = tri.astype(np.int64)
         bad = (tri < 0) | (tri >= len(v))
         if np.any(bad):
             row = int(np.argwhere(bad)[0][0])
-            raise ValueError(
+            raise InputError(
                 f"triangles must index vertices 0..{len(v) - 1}, got triangle {row} = "
                 f"{tri[row].tolist()}"
             )
         repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
         if np.any(repeated):
             row = int(np.flatnonzero(repeated)[0])
-            raise ValueError(
+            raise InputError(
                 f"triangle {row} = {tri[row].tolist()} repeats a vertex; triangles must have "
                 "three distinct vertices"
             )
@@ -326,7 +322,7 @@ class Mesh(_Shape3D):
         )
         scale = float(np.max(np.ptp(v, axis=0)))
         if abs(volume) <= 1e-12 * scale**3:
-            raise ValueError(f"mesh {name!r} encloses zero volume (volume {volume!r})")
+            raise InputError(f"mesh {name!r} encloses zero volume (volume {volume!r})")
         if volume < 0.0:
             tri = tri[:, ::-1].copy()
             volume = -volume
@@ -414,7 +410,7 @@ class Mesh(_Shape3D):
             Array of shape ``(...)``: about 1 inside, about 0 outside.
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         pts = as_points(points, "points", dims=(3,))
         return self._winding(self._to_body(pts.reshape(-1, 3))).reshape(pts.shape[:-1])
@@ -473,7 +469,7 @@ def _check_closed(tri: np.ndarray, nv: int) -> None:
     uniq, counts = np.unique(keys, return_counts=True)
     if np.any(counts > 1):
         k = int(uniq[np.flatnonzero(counts > 1)[0]])
-        raise ValueError(
+        raise InputError(
             f"mesh edge ({k // nv}, {k % nv}) is traversed in the same direction by "
             f"{int(counts[counts > 1][0])} triangles; the mesh must be consistently oriented "
             "and manifold (each edge shared by exactly two triangles)"
@@ -482,7 +478,7 @@ def _check_closed(tri: np.ndarray, nv: int) -> None:
     missing = ~np.isin(reverse, uniq)
     if np.any(missing):
         i = int(np.flatnonzero(missing)[0])
-        raise ValueError(
+        raise InputError(
             f"mesh edge ({int(start[i])}, {int(end[i])}) of triangle {i // 3} has no opposite "
             "triangle; the mesh must be closed (each edge shared by exactly two triangles, "
             "traversing it in opposite directions)"

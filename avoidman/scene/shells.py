@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .._validation import as_float_array
-from ._validate import as_finite_array
+from .._validation import as_float_array, check_positive, finite_array, shown
+from ..errors import InputError
 
 PUBLISHED_VALUES: tuple[float, ...] = (-40000.0, -3000.0, -25.0, -5.0)
 """The published layer values: v_0 = -40000 inside the object, then -3000, -25, -5 for 3 shells."""
@@ -42,34 +40,29 @@ class PotentialShells:
             (-40000, -3000, -25, -5): a collision layer and three shells.
 
     Raises:
-        ValueError: If the thickness is not a finite positive number, or the values are empty,
+        InputError: If the thickness is not a finite positive number, or the values are empty,
             not finite, not strictly increasing or not all negative.
     """
 
     def __init__(
         self, thickness: float, values: tuple[float, ...] | list[float] = PUBLISHED_VALUES
     ) -> None:
-        if isinstance(thickness, bool) or not isinstance(thickness, (int, float, np.number)):
-            raise ValueError(f"thickness must be a positive number of metres, got {thickness!r}")
-        if not math.isfinite(float(thickness)) or float(thickness) <= 0.0:
-            raise ValueError(
-                f"thickness must be a finite positive number of metres, got {thickness!r}"
-            )
-        v = as_finite_array(values, "values")
+        thickness = check_positive(thickness, "thickness", "metres")
+        v = finite_array(values, "values")
         if v.ndim != 1 or v.size < 1:
-            raise ValueError(
+            raise InputError(
                 f"values must be a sequence (v_0, ..., v_K) of at least one number, got shape "
                 f"{v.shape}"
             )
         steps = np.diff(v)
         if np.any(steps <= 0.0):
             k = int(np.flatnonzero(steps <= 0.0)[0])
-            raise ValueError(
+            raise InputError(
                 f"values must be strictly increasing (v_0 < v_1 < ... < v_K), got v_{k} = "
                 f"{v[k]!r} >= v_{k + 1} = {v[k + 1]!r} in {v.tolist()}"
             )
         if v[-1] >= 0.0:
-            raise ValueError(
+            raise InputError(
                 f"values must all be negative, got v_{v.size - 1} = {v[-1]!r} in {v.tolist()}"
             )
         self._thickness = float(thickness)
@@ -121,7 +114,7 @@ class PotentialShells:
             Array of the same shape (a NumPy scalar for a scalar).
 
         Raises:
-            ValueError: If a distance is NaN or not a number.
+            InputError: If a distance is NaN or not a number.
         """
         return self._value(_as_distances(signed_distance))
 
@@ -145,7 +138,7 @@ class PotentialShells:
             Integer array of the same shape.
 
         Raises:
-            ValueError: If a distance is NaN or not a number.
+            InputError: If a distance is NaN or not a number.
         """
         return np.searchsorted(self._boundaries, _as_distances(signed_distance), side="left")
 
@@ -161,5 +154,5 @@ def _as_distances(value: object) -> np.ndarray:
     """Signed distances as a float array, rejecting NaN (+-inf are allowed)."""
     d = as_float_array(value, "signed_distance", "an array of real numbers")
     if np.any(np.isnan(d)):
-        raise ValueError(f"signed_distance must not be NaN, got {d!r}")
+        raise InputError(f"signed_distance must not be NaN, got {shown(d)}", name="signed_distance")
     return d
