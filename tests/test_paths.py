@@ -85,8 +85,8 @@ def test_position_is_vectorized_over_any_shape_of_times(steps):
         ([[0.0, 0.0], [1.0, 0.0]], 0.0, r"speed must be a finite positive"),
         ([[0.0, 0.0], [1.0, 0.0]], -2.0, r"speed must be a finite positive"),
         ([[0.0, 0.0], [1.0, 0.0]], math.inf, r"speed must be a finite positive"),
-        ([[0.0, 0.0], [1.0, 0.0]], True, r"speed must be a positive number"),
-        ([[0.0, 0.0], [1.0, 0.0]], "fast", r"speed must be a positive number"),
+        ([[0.0, 0.0], [1.0, 0.0]], True, r"speed must be a finite positive number"),
+        ([[0.0, 0.0], [1.0, 0.0]], "fast", r"speed must be a finite positive number"),
         ("abc", 1.0, r"points must be"),
     ],
 )

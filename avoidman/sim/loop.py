@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._validation import check_positive
 from ..control.base import Command, ControlContext, Controller, LoopState
 from ..control.law import resolve_task
 from ..control.limits import (
@@ -16,6 +17,7 @@ from ..control.limits import (
     joint_rate_bounds,
     limited_tracking_law,
 )
+from ..errors import InputError, UnreachableError
 from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
 from .log import ARRAYS, CollisionEvent, SimulationLog
@@ -36,7 +38,7 @@ def initial_configuration(
         generations: generations at the fixed target.
 
     Raises:
-        ValueError: no reachable shape was found (the target is out of reach).
+        UnreachableError: no reachable shape was found (the target is out of reach).
     """
     ga = OneStepGA(
         robot,
@@ -50,7 +52,7 @@ def initial_configuration(
     for _ in range(generations):
         best = ga.step(target)
     if best is None or not best.ok:
-        raise ValueError(
+        raise UnreachableError(
             f"no configuration puts the end-effector on {np.round(target, 4).tolist()}"
         )
     return best.q
@@ -127,10 +129,10 @@ def simulate(
         The :class:`~avoidman.sim.log.SimulationLog`.
 
     Raises:
-        ValueError: the initial configuration does not put the EE on r_d(0), a bad period.
+        InputError: the initial configuration does not put the EE on r_d(0), a bad period.
+        UnreachableError: no initial configuration puts the EE on r_d(0).
     """
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    dt = check_positive(dt, "dt", "seconds")
     index_kwargs = dict(index_kwargs or {})
     duration = float(path.duration if duration is None else duration)
     steps = round(duration / dt) + 1
@@ -143,7 +145,7 @@ def simulate(
     q = robot.check_q(q0, "q0").astype(float).copy()
     start_error = np.linalg.norm(robot.ee_position(q)[rows] - path.position(0.0))
     if start_error > 1e-3:
-        raise ValueError(
+        raise InputError(
             f"q0 puts the end-effector {start_error:.4g} m away from the path start "
             f"{np.round(path.position(0.0), 4).tolist()}"
         )

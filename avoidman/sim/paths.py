@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
-import numbers
 from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from .._validation import as_float_array, check_finite, check_positive
+from ..errors import InputError, UnreachableError
 
 #: Integers up to this magnitude convert to float exactly (larger ones take the checked path).
 _EXACT_INT = 2**53
@@ -41,28 +43,7 @@ def _scalar_time(t: object) -> float | None:
 
 def _times(t: object) -> np.ndarray:
     """Times as a float array of any shape, rejecting non-numbers and NaN / infinity."""
-    if type(t) is np.ndarray and t.dtype == np.float64:
-        arr = t
-    else:
-        try:
-            arr = np.asarray(t, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"t must be a time or an array of times in seconds, got {t!r}"
-            ) from exc
-    if not np.isfinite(arr).all():
-        bad = arr[~np.isfinite(arr)].reshape(-1)[0]
-        raise ValueError(f"t must be finite, got {bad!r}")
-    return arr
-
-
-def _positive(value: object, name: str, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite positive number of {unit}, got {value!r}")
-    return number
+    return check_finite(as_float_array(t, "t", "a time or an array of times in seconds"), "t")
 
 
 def _fmt(point: np.ndarray) -> str:
@@ -123,7 +104,7 @@ class Path:
             Array of shape (..., m) in metres.
 
         Raises:
-            ValueError: If t is not a number or is NaN or infinite.
+            InputError: If t is not a number or is NaN or infinite.
         """
         x = _scalar_time(t)
         if x is not None:
@@ -145,7 +126,7 @@ class Path:
             Array of shape (..., m) in metres per second.
 
         Raises:
-            ValueError: If t is not a number or is NaN or infinite.
+            InputError: If t is not a number or is NaN or infinite.
         """
         x = _scalar_time(t)
         if x is not None:
@@ -208,31 +189,26 @@ class Polyline(Path):
         speed: v > 0 in metres per second.
 
     Raises:
-        ValueError: If the points have the wrong shape, are not finite, or repeat a point, or
+        InputError: If the points have the wrong shape, are not finite, or repeat a point, or
             the speed is not a finite positive number.
     """
 
     def __init__(self, points: object, speed: float) -> None:
-        try:
-            p = np.array(points, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"points must be an array (k, m) of numbers in metres, got {points!r}"
-            ) from exc
+        p = np.array(as_float_array(points, "points", "an array (k, m) of numbers in metres"))
         if p.ndim != 2 or p.shape[0] < 2 or p.shape[1] < 1:
-            raise ValueError(f"points must have shape (k, m) with k >= 2 points, got {p.shape}")
-        if not np.all(np.isfinite(p)):
-            row, col = (int(i) for i in np.argwhere(~np.isfinite(p))[0])
-            raise ValueError(f"points must be finite, got {p[row, col]!r} at point {row}")
+            raise InputError(
+                f"points must have shape (k, m) with k >= 2 points, got {p.shape}", name="points"
+            )
+        check_finite(p, "points")
         steps = np.diff(p, axis=0)
         lengths = np.sqrt(np.einsum("ij,ij->i", steps, steps))
         if np.any(lengths == 0.0):
             j = int(np.flatnonzero(lengths == 0.0)[0])
-            raise ValueError(
+            raise InputError(
                 f"points {j} and {j + 1} coincide at {_fmt(p[j])}: a polyline has no zero-length "
                 "segment"
             )
-        self._speed = _positive(speed, "speed", "metres per second")
+        self._speed = check_positive(speed, "speed", "metres per second")
         p.setflags(write=False)
         self._points = p
         self._lengths = lengths
@@ -389,7 +365,7 @@ class FunctionPath(Path):
         name: A label for ``repr``.
 
     Raises:
-        ValueError: If the duration is not a finite positive number, or ``position_fn`` does not
+        InputError: If the duration is not a finite positive number, or ``position_fn`` does not
             return finite positions of shape (p, m) for the probe times 0 and T.
         TypeError: If a function is not callable.
     """
@@ -405,24 +381,24 @@ class FunctionPath(Path):
             raise TypeError(f"position_fn must be callable, got {position_fn!r}")
         if velocity_fn is not None and not callable(velocity_fn):
             raise TypeError(f"velocity_fn must be callable or None, got {velocity_fn!r}")
-        self.duration = _positive(duration, "duration", "seconds")
+        self.duration = check_positive(duration, "duration", "seconds")
         self._position_fn = position_fn
         self._velocity_fn = velocity_fn
         self._name = str(name)
         probe = np.asarray(position_fn(np.array([0.0, self.duration])), dtype=float)
         if probe.ndim != 2 or probe.shape[0] != 2 or probe.shape[1] < 1:
-            raise ValueError(
+            raise InputError(
                 "position_fn must map times of shape (p,) to positions of shape (p, m); for the "
                 f"times [0, {self.duration:g}] it returned shape {probe.shape}"
             )
         if not np.all(np.isfinite(probe)):
-            raise ValueError(f"position_fn returned non-finite positions {probe.tolist()}")
+            raise InputError(f"position_fn returned non-finite positions {probe.tolist()}")
         self.dimension = int(probe.shape[1])
 
     def _call(self, fn, t: np.ndarray, what: str) -> np.ndarray:
         out = np.asarray(fn(t), dtype=float)
         if out.shape != (t.size, self.dimension):
-            raise ValueError(
+            raise InputError(
                 f"{what} must return shape ({t.size}, {self.dimension}) for {t.size} times, "
                 f"got {out.shape}"
             )
@@ -480,11 +456,11 @@ def sample(path: Path, dt: float) -> PathSamples:
 
     Raises:
         TypeError: If ``path`` is not a :class:`Path`.
-        ValueError: If dt is not a finite positive number.
+        InputError: If dt is not a finite positive number.
     """
     if not isinstance(path, Path):
         raise TypeError(f"path must be an avoidman path (Polyline, PA10Path, ...), got {path!r}")
-    step = _positive(dt, "dt", "seconds")
+    step = check_positive(dt, "dt", "seconds")
     ratio = path.duration / step
     count = (
         round(ratio) if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) else math.ceil(ratio)
@@ -552,11 +528,11 @@ def reach_bounds(robot, samples: int = 16, seed: int = 0) -> Reach:
         The bounds.
 
     Raises:
-        ValueError: If the task has orientation rows.
+        InputError: If the task has orientation rows.
     """
     rows = tuple(int(r) for r in robot.task_rows)
     if any(r > 2 for r in rows):
-        raise ValueError(f"task {robot.task!r} has orientation rows; a path gives positions only")
+        raise InputError(f"task {robot.task!r} has orientation rows; a path gives positions only")
     chain = robot.chain
     q = np.vstack([np.zeros(robot.n), robot.random_configurations(samples, seed)])
     _, origins, _, _ = chain.forward(q)
@@ -630,8 +606,8 @@ def path_times(path: Path, duration: float | None = None, dt: float | None = Non
     Returns:
         Sorted unique times, shape (p,).
     """
-    end = path.duration if duration is None else _positive(duration, "duration", "seconds")
-    step = min(0.05, end / 1000.0) if dt is None else _positive(dt, "dt", "seconds")
+    end = path.duration if duration is None else check_positive(duration, "duration", "seconds")
+    step = min(0.05, end / 1000.0) if dt is None else check_positive(dt, "dt", "seconds")
     times = np.append(np.arange(0.0, end, step), end)
     if isinstance(path, Polyline):
         corners = path.corner_times
@@ -653,11 +629,11 @@ def path_reach_violation(
         The first violation, or None when every sampled point is within the bounds.
 
     Raises:
-        ValueError: If the path's dimension is not the robot's task dimension, or the task has
+        InputError: If the path's dimension is not the robot's task dimension, or the task has
             orientation rows.
     """
     if path.dimension != robot.m:
-        raise ValueError(
+        raise InputError(
             f"the path has {path.dimension} coordinates but the robot's task {robot.task!r} has "
             f"m = {robot.m}"
         )
@@ -711,10 +687,10 @@ def first_time(
 def check_path_reach(
     robot, path: Path, duration: float | None = None, dt: float | None = None
 ) -> None:
-    """Raise ``ValueError`` naming the time and point where the path leaves the workspace.
+    """Raise :class:`~avoidman.errors.UnreachableError` naming where the path leaves the workspace.
 
     See :func:`path_reach_violation` (a necessary condition: joint limits are not considered).
     """
     violation = path_reach_violation(robot, path, duration, dt)
     if violation is not None:
-        raise ValueError(violation.describe())
+        raise UnreachableError(violation.describe())

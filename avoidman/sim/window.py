@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_nonnegative, check_number
 from ..errors import InputError, OutsideWindowError
 from ..scene.dynamic import moved
 from ..scene.motion import rotation_from_vector
@@ -48,13 +49,9 @@ class PreviewWindow:
     EDGE = 1e-9
 
     def __init__(self, path, t: float, horizon: float, scene=None, fov=None) -> None:
-        if not np.isfinite(horizon) or horizon < 0:
-            raise InputError(
-                f"must be a finite non-negative number of seconds, got {horizon}", name="horizon"
-            )
         self._path = path
-        self.t = float(t)
-        self.horizon = float(horizon)
+        self.t = check_number(t, "t", "seconds")
+        self.horizon = check_nonnegative(horizon, "horizon", "seconds")
         self.fov = check_fov(fov)
         self._predictions: dict[float, Scene] = {}
         if scene is None:
