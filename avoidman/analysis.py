@@ -302,7 +302,7 @@ def plural(
     """
     order = check_links(order, robot.n, "order link")
     if len(set(order)) != len(order):
-        raise ValueError(f"order must not repeat a link, got {order}")
+        raise InputError(f"order must not repeat a link, got {order}", name="order")
     robot.require_redundant()
     q = robot.check_q(q)
     tips, jacobians = robot.kinematics(q)

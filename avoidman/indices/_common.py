@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_float_array, check_finite, check_positive, check_vector
+from .._validation import (
+    as_float_array,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_vector,
+)
+from ..errors import InputError
 from ..kinematics import Robot
 
 #: Default distance (metres) within which the EE counts as on its target.
@@ -28,12 +35,12 @@ def unit_factor(length_unit: float, rows: np.ndarray | None = None) -> float:
     """``1 / length_unit`` after validating it; the scale of a singular value in the new unit.
 
     Raises:
-        ValueError: ``length_unit`` is not finite and positive, or it is not 1 for a task with
+        InputError: ``length_unit`` is not finite and positive, or it is not 1 for a task with
             orientation rows (whose singular values mix metres and radians).
     """
     length_unit = check_positive(length_unit, "length_unit")
     if rows is not None and length_unit != 1.0 and not position_task(rows):
-        raise ValueError(
+        raise InputError(
             f"length_unit={length_unit!r} needs a position-only task (its singular values are "
             "in metres per radian); this task has orientation rows, so use length_unit=1.0"
         )
@@ -46,34 +53,29 @@ def check_weights(weights, n: int) -> np.ndarray:
         return np.ones(n - 1)
     array = as_float_array(weights, "weights")
     if array.shape != (n - 1,):
-        raise ValueError(
+        raise InputError(
             f"weights must have one entry per link 1..n-1, shape ({n - 1},), got shape "
-            f"{array.shape}"
+            f"{array.shape}",
+            name="weights",
         )
     check_finite(array, "weights")
     if np.any(array < 0):
-        raise ValueError(f"weights must be non-negative, got {array.tolist()}")
+        raise InputError(f"weights must be non-negative, got {array.tolist()}", name="weights")
     return array
 
 
 def check_gain(value: float, name: str) -> float:
     """A finite, non-negative scalar gain."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number, got {value!r}") from error
-    if not np.isfinite(number) or number < 0:
-        raise ValueError(f"{name} must be a finite non-negative number, got {value!r}")
-    return number
+    return check_nonnegative(value, name)
 
 
 def check_jacobians(jacobians, name: str = "jacobians") -> np.ndarray:
     """A Jacobian stack (..., n, m, n) with 0 < m < n, finite."""
     array = as_float_array(jacobians, name)
     if array.ndim < 3 or array.shape[-1] != array.shape[-3] or not 0 < array.shape[-2]:
-        raise ValueError(f"{name} must have shape (..., n, m, n), got shape {array.shape}")
+        raise InputError(f"{name} must have shape (..., n, m, n), got shape {array.shape}")
     if array.shape[-2] >= array.shape[-1]:
-        raise ValueError(f"{name} must belong to a redundant arm (m < n), got shape {array.shape}")
+        raise InputError(f"{name} must belong to a redundant arm (m < n), got shape {array.shape}")
     return check_finite(array, name)
 
 
@@ -89,16 +91,16 @@ def target_reached(
         tolerance: distance allowed, metres.
 
     Raises:
-        ValueError: a task with orientation rows, a target of the wrong shape or not finite, or a
+        InputError: a task with orientation rows, a target of the wrong shape or not finite, or a
             tolerance that is not positive.
     """
     if not position_task(robot.task_rows):
-        raise ValueError(
+        raise InputError(
             f"target needs a position-only task; the task {robot.task!r} has orientation rows"
         )
     target = check_vector(target, robot.m, "target")
     if target.ndim != 1:
-        raise ValueError(f"target must have shape ({robot.m},), got shape {target.shape}")
+        raise InputError(f"target must have shape ({robot.m},), got shape {target.shape}")
     tolerance = check_positive(tolerance, "target_tolerance")
     ee = tips[..., -1, :][..., robot.task_rows]
     return np.linalg.norm(ee - target, axis=-1) <= tolerance
@@ -110,7 +112,7 @@ def check_reached(reached, batch: tuple[int, ...]) -> np.ndarray | None:
         return None
     reached = np.asarray(reached, dtype=bool)
     if reached.shape != batch:
-        raise ValueError(f"reached must have shape {batch}, got shape {reached.shape}")
+        raise InputError(f"reached must have shape {batch}, got shape {reached.shape}")
     return reached
 
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import engine
 from .. import nullspace as ns
+from ..errors import InputError
 from ._common import (
     DEFAULT_TARGET_TOLERANCE,
     check_gain,
@@ -61,7 +62,7 @@ def amsip_from_kinematics(
     ke, ku = check_gain(ke, "ke"), check_gain(ku, "ku")
     tips = np.asarray(tips, dtype=float)
     if tips.shape[:-2] != jacobians.shape[:-3] or tips.shape[-2] != jacobians.shape[-1] + 1:
-        raise ValueError(
+        raise InputError(
             f"tips must have shape {(*jacobians.shape[:-3], jacobians.shape[-1] + 1, 3)} to match "
             f"jacobians {jacobians.shape}, got shape {tips.shape}"
         )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from .avoidance import tolerance_for
 from .rank import DEFAULT_RTOL, numerical_rank
 
@@ -66,7 +67,7 @@ def predicted_rank_bands(n: int, m: int) -> np.ndarray:
         Int array (n, 2); row i - 1 is link i.
     """
     if not 0 < m < n:
-        raise ValueError(f"the theorem needs a redundant arm, 0 < m < n; got n = {n}, m = {m}")
+        raise InputError(f"the theorem needs a redundant arm, 0 < m < n; got n = {n}, m = {m}")
     bands = np.zeros((n, 2), dtype=int)
     for i in range(1, n):
         if n >= 2 * m:

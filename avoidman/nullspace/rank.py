@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_positive
 from .svd import singular_values
 
 #: Relative tolerance of every numerical rank avoidman reports (see :func:`rank_tolerance`).
@@ -56,11 +57,9 @@ def check_rtol(rtol: float) -> float:
     """``rtol`` as a float after checking that it is finite and positive.
 
     Raises:
-        ValueError: it is not.
+        InputError: it is not.
     """
-    if not np.isfinite(rtol) or rtol <= 0:
-        raise ValueError(f"rtol must be a finite positive number, got {rtol!r}")
-    return float(rtol)
+    return check_positive(rtol, "rtol")
 
 
 def numerical_rank(singular_values: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
