@@ -7,6 +7,7 @@ import pytest
 
 import avoidman as am
 from avoidman import indices
+from avoidman.errors import ResourceLimitError
 from avoidman.optimize.ga import GAResult, OneStepGA, local_search
 from avoidman.optimize.maps import distribution_map
 from avoidman.optimize.parametrization import Parametrization
@@ -324,9 +325,9 @@ def test_local_search_polishes_a_grid_cell(planar4, grid_optimum):
 
 # ---------------------------------------------------------------------- validation
 def test_bad_inputs_give_clear_errors(planar4, pa10):
-    with pytest.raises(ValueError, match="population must be at least 2"):
+    with pytest.raises(ValueError, match="population must be an integer >= 2"):
         OneStepGA(planar4, population=0)
-    with pytest.raises(ValueError, match="population must be at least 2"):
+    with pytest.raises(ValueError, match="population must be an integer >= 2"):
         OneStepGA(planar4, population=1)
     with pytest.raises(ValueError, match="elite must be smaller than the population"):
         OneStepGA(planar4, population=4, elite=4)
@@ -340,8 +341,12 @@ def test_bad_inputs_give_clear_errors(planar4, pa10):
         OneStepGA(planar4, mutation_rate=1.5)
     with pytest.raises(ValueError, match="crossover must be one of"):
         OneStepGA(planar4, crossover="two-point")
-    with pytest.raises(ValueError, match="seed must be an int"):
+    with pytest.raises(ValueError, match="seed must be a non-negative integer or None"):
         OneStepGA(planar4, seed=1.5)
+    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+        OneStepGA(planar4, seed=-1)
+    with pytest.raises(ResourceLimitError, match="population = 100000000 is beyond the bound"):
+        OneStepGA(planar4, population=100_000_000)
     with pytest.raises(TypeError):
         OneStepGA(planar4, fitness="amsi", fitness_kwargs={"length_units": 0.01})
     with pytest.raises(ValueError, match="another robot"):

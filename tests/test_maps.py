@@ -8,6 +8,7 @@ from planar_reference import planar_tips
 
 import avoidman as am
 from avoidman import indices as ix
+from avoidman.errors import ResourceLimitError
 from avoidman.optimize.maps import DistributionMap, distribution_map
 from avoidman.optimize.planar_ik import planar_ik
 from avoidman.scene import Polygon, PotentialShells, Scene
@@ -196,6 +197,8 @@ def test_amsip_map_has_terms_and_negative_values_near_the_object(robot, scene):
         ({"branch": "up"}, ValueError, "branch must be one of"),
         ({"step_deg": 7.0}, ValueError, "divide 360"),
         ({"step_deg": 0}, ValueError, "step_deg"),
+        ({"step_deg": 0.01}, ResourceLimitError, "grid points per joint"),
+        ({"step_deg": 1j}, ValueError, "step_deg must be real"),
         ({"length_unit": -0.01}, ValueError, "length_unit"),
         ({"ke": 2.0}, TypeError, "takes the options"),
         ({"weights": [1, 1]}, ValueError, "weights"),

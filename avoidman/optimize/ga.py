@@ -7,7 +7,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_float_array, check_finite
+from .._validation import (
+    as_float_array,
+    check_choice,
+    check_count,
+    check_finite,
+    check_nonnegative,
+    check_probability,
+    check_seed,
+)
+from ..errors import InputError
 from ..kinematics import Robot
 from ..nullspace import DEFAULT_RTOL
 from .parametrization import Parametrization
@@ -16,6 +25,9 @@ from .planar_ik import wrap_angle
 #: Named fitness functions (indices of :mod:`avoidman.indices`).
 FITNESS_NAMES = ("amsi", "amsip")
 CROSSOVERS = ("blend", "uniform", "none")
+#: Largest population (and tournament): every period scores every individual, a batch of
+#: population × n × m × n Jacobian entries.
+MAX_POPULATION = 10_000
 
 
 @dataclass(frozen=True)
@@ -127,7 +139,7 @@ class OneStepGA:
             see :meth:`_warm_on_other_branch`).
 
     Raises:
-        ValueError: population < 2, elite ≥ population, elite + immigrants > population, an
+        InputError: population < 2, elite ≥ population, elite + immigrants > population, an
             unknown fitness name, ``"amsip"`` without a scene, a parametrization of another robot,
             rates outside [0, 1], an unknown crossover.
     """
@@ -155,47 +167,42 @@ class OneStepGA:
         initial_q=None,
     ) -> None:
         if not isinstance(robot, Robot):
-            raise ValueError(f"robot must be an avoidman Robot, got {type(robot).__name__}")
+            raise InputError(f"robot must be an avoidman Robot, got {type(robot).__name__}")
         self.robot = robot
-        self.population = _count(population, "population")
-        if self.population < 2:
-            raise ValueError(f"population must be at least 2 individuals, got {population!r}")
-        self.elite = _count(elite, "elite")
+        self.population = check_count(population, "population", minimum=2, limit=MAX_POPULATION)
+        self.elite = check_count(elite, "elite")
         if self.elite >= self.population:
-            raise ValueError(
+            raise InputError(
                 f"elite must be smaller than the population ({self.population}), got {elite!r}"
             )
-        self.immigrants = _count(immigrants, "immigrants")
+        self.immigrants = check_count(immigrants, "immigrants")
         if self.elite + self.immigrants > self.population:
-            raise ValueError(
+            raise InputError(
                 f"elite + immigrants ({self.elite} + {self.immigrants}) exceed the population "
                 f"({self.population})"
             )
-        self.tournament = _count(tournament, "tournament")
-        if self.tournament < 1:
-            raise ValueError(f"tournament must be at least 1, got {tournament!r}")
-        if crossover not in CROSSOVERS:
-            raise ValueError(f"crossover must be one of {', '.join(CROSSOVERS)}, got {crossover!r}")
-        self.crossover = crossover
-        self.crossover_rate = _probability(crossover_rate, "crossover_rate")
-        self.mutation_rate = _probability(mutation_rate, "mutation_rate")
-        self.blend = _non_negative(blend, "blend")
-        self.mutation_scale = _non_negative(mutation_scale, "mutation_scale")
-        self.mutation_spread = _non_negative(mutation_spread, "mutation_spread")
+        self.tournament = check_count(tournament, "tournament", minimum=1, limit=MAX_POPULATION)
+        self.crossover = check_choice(crossover, CROSSOVERS, "crossover")
+        self.crossover_rate = check_probability(crossover_rate, "crossover_rate")
+        self.mutation_rate = check_probability(mutation_rate, "mutation_rate")
+        self.blend = check_nonnegative(blend, "blend")
+        self.mutation_scale = check_nonnegative(mutation_scale, "mutation_scale")
+        self.mutation_spread = check_nonnegative(mutation_spread, "mutation_spread")
         if self.mutation_spread < 1.0:
-            raise ValueError(f"mutation_spread must be at least 1, got {mutation_spread!r}")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
-            raise ValueError(f"seed must be an int or None, got {seed!r}")
-        self.seed = None if seed is None else int(seed)
+            raise InputError(
+                f"mutation_spread must be at least 1, got {mutation_spread!r}",
+                name="mutation_spread",
+            )
+        self.seed = check_seed(seed)
 
         if parametrization is None:
             parametrization = Parametrization(robot, max_iterations=8, restarts=0)
         elif not isinstance(parametrization, Parametrization):
-            raise ValueError(
+            raise InputError(
                 f"parametrization must be a Parametrization, got {type(parametrization).__name__}"
             )
         elif parametrization.robot is not robot:
-            raise ValueError("the parametrization was built for another robot object")
+            raise InputError("the parametrization was built for another robot object")
         self.parametrization = parametrization
         self.fitness_kwargs = dict(fitness_kwargs or {})
         self.fitness_name, self._fitness = _fitness_function(
@@ -205,7 +212,7 @@ class OneStepGA:
         self._named = not callable(fitness)
         if unfit_margin is None:
             unfit_margin = 0.0 if self.fitness_name == "amsi" else 1.0
-        self.unfit_margin = _non_negative(unfit_margin, "unfit_margin")
+        self.unfit_margin = check_nonnegative(unfit_margin, "unfit_margin")
         self._initial_q = None
         if initial_q is not None:
             self._initial_q = np.atleast_2d(robot.check_q(initial_q))[: self.population].copy()
@@ -243,7 +250,7 @@ class OneStepGA:
 
     def _slot(self, slot: int) -> _Slot:
         if not 0 <= slot < len(self._slots):
-            raise ValueError(f"slot must be between 0 and {len(self._slots) - 1}, got {slot}")
+            raise InputError(f"slot must be between 0 and {len(self._slots) - 1}, got {slot}")
         return self._slots[slot]
 
     def _new_slot(self, k: int) -> _Slot:
@@ -273,12 +280,12 @@ class OneStepGA:
             The :class:`GAResult` of the best individual evaluated at ``target``.
 
         Raises:
-            ValueError: a target of the wrong shape or not finite.
+            InputError: a target of the wrong shape or not finite.
         """
         m = self.robot.m
         target = as_float_array(target, "target")
         if target.shape != (m,):
-            raise ValueError(
+            raise InputError(
                 f"target must have shape ({m},) for task {self.robot.task!r}, got {target.shape}"
             )
         return self._advance(check_finite(target, "target")[None])[0]
@@ -306,7 +313,7 @@ class OneStepGA:
         m = self.robot.m
         targets = as_float_array(targets, "targets")
         if targets.ndim != 2 or targets.shape[1] != m or targets.shape[0] < 1:
-            raise ValueError(
+            raise InputError(
                 f"targets must have shape (p, {m}) with p ≥ 1 for task {self.robot.task!r}, "
                 f"got {targets.shape}"
             )
@@ -459,7 +466,7 @@ class OneStepGA:
             values = self._fitness(q)
         values = np.asarray(values, dtype=float)
         if values.shape != (q.shape[0],):
-            raise ValueError(
+            raise InputError(
                 f"the fitness must return one value per configuration, shape ({q.shape[0]},), "
                 f"got shape {values.shape}"
             )
@@ -526,12 +533,12 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
     if callable(fitness):
         return getattr(fitness, "__name__", "callable"), fitness
     if not isinstance(fitness, str) or fitness not in FITNESS_NAMES:
-        raise ValueError(
+        raise InputError(
             f"unknown fitness {fitness!r}; choose one of {', '.join(FITNESS_NAMES)} or pass a "
             "callable f(Q) -> (B,)"
         )
     if fitness == "amsip" and scene is None:
-        raise ValueError("fitness 'amsip' needs a scene (the working object and its shells)")
+        raise InputError("fitness 'amsip' needs a scene (the working object and its shells)")
     from .. import indices  # lazy: indices does not depend on optimize, nor the reverse at import
 
     array_form = set(kwargs) <= _ARRAY_KWARGS[fitness]
@@ -576,28 +583,6 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
             return _amsip(tips, jacobians, scene, ke, ku, weights, unit, strict, rtol)
 
     return fitness, function
-
-
-def _count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if value < 0:
-        raise ValueError(f"{name} must be non-negative, got {value!r}")
-    return int(value)
-
-
-def _probability(value, name: str) -> float:
-    number = float(value)
-    if not 0.0 <= number <= 1.0:
-        raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
-    return number
-
-
-def _non_negative(value, name: str) -> float:
-    number = float(value)
-    if not np.isfinite(number) or number < 0:
-        raise ValueError(f"{name} must be a finite non-negative number, got {value!r}")
-    return number
 
 
 def local_search(

@@ -11,7 +11,14 @@ from tqdm.auto import tqdm
 
 from .. import engine
 from .. import nullspace as ns
-from .._validation import check_finite, check_vector
+from .._validation import (
+    check_count,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_vector,
+)
+from ..errors import InputError, ResourceLimitError, UnreachableError
 from ..indices._common import check_gain, check_robot, check_weights, unit_factor
 from ..indices.amsi import _amsi
 from ..indices.potential import check_scene
@@ -28,6 +35,8 @@ INDEX_OPTIONS = {
 
 #: Elbow branches: ``"+"`` (last joint ≥ 0), ``"-"``, or ``"best"`` (the better one per cell).
 BRANCHES = {"+": 1, "-": -1, "best": 0}
+#: Most grid points per joint (step_deg = 0.1°): a map holds their square of index values.
+MAX_GRID_POINTS = 3600
 
 #: Grid cells evaluated per batch (measured: large enough to amortise numpy's per-call cost,
 #: small enough that the temporaries stay in cache).
@@ -117,11 +126,11 @@ class DistributionMap:
 
         Raises:
             IndexError: (i, j) outside the grid.
-            ValueError: the cell is unreachable.
+            InputError: the cell is unreachable.
         """
         i, j = self._check_cell(i, j)
         if not self.reachable[i, j]:
-            raise ValueError(
+            raise UnreachableError(
                 f"cell ({i}, {j}) is unreachable: the last two links cannot put the EE on "
                 f"{self.target.tolist()} from there (its value is 0)"
             )
@@ -133,7 +142,7 @@ class DistributionMap:
             int(self.branches[i, j]),
         )
         if not ok:  # pragma: no cover - the map used the same reachability formula
-            raise ValueError(f"planar_ik finds cell ({i}, {j}) unreachable at rounding level")
+            raise UnreachableError(f"planar_ik finds cell ({i}, {j}) unreachable at rounding level")
         return q
 
     def peaks(self, k: int = 4, min_separation_deg: float = 20.0) -> list[Peak]:
@@ -152,12 +161,8 @@ class DistributionMap:
         Returns:
             Up to k :class:`Peak` objects, best first (fewer if the map has fewer maxima).
         """
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-            raise ValueError(f"k must be a positive integer, got {k!r}")
-        if not np.isfinite(min_separation_deg) or min_separation_deg < 0:
-            raise ValueError(
-                f"min_separation_deg must be a finite number >= 0, got {min_separation_deg!r}"
-            )
+        k = check_count(k, "k", minimum=1)
+        min_separation_deg = check_nonnegative(min_separation_deg, "min_separation_deg", "degrees")
         values = np.where(self.reachable, self.values, -np.inf)
         maximum = self.reachable.copy()
         for di in (-1, 0, 1):
@@ -281,7 +286,7 @@ def _chain_points(lengths: np.ndarray, free: np.ndarray) -> np.ndarray:
 def _check_planar(robot: Robot) -> np.ndarray:
     lengths = robot.planar_lengths
     if lengths is None or list(robot.task_rows) != [0, 1]:
-        raise ValueError(
+        raise InputError(
             f"distribution_map needs a planar arm (joints about world z, links along x at q = 0) "
             f"with the task 'xy'; {robot.name!r} is not one (task {robot.task!r})"
         )
@@ -292,19 +297,19 @@ def _check_joints(joints, n: int) -> tuple[int, int]:
     try:
         pair = tuple(joints)
     except TypeError as error:
-        raise ValueError(f"joints must be two joint numbers, got {joints!r}") from error
+        raise InputError(f"joints must be two joint numbers, got {joints!r}") from error
     if len(pair) != 2:
-        raise ValueError(f"joints must be two joint numbers, got {joints!r}")
+        raise InputError(f"joints must be two joint numbers, got {joints!r}")
     for joint in pair:
         if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)):
-            raise ValueError(f"joints are 1-based integers, got {joints!r}")
+            raise InputError(f"joints are 1-based integers, got {joints!r}")
         if not 1 <= joint <= n - 2:
-            raise ValueError(
+            raise InputError(
                 f"joint {joint} is not free: the grid runs over free joints 1..{n - 2} (joints "
                 f"{n - 1} and {n} are solved by IK), got joints={pair}"
             )
     if pair[0] == pair[1]:
-        raise ValueError(f"joints must be two different joints, got {pair}")
+        raise InputError(f"joints must be two different joints, got {pair}")
     return int(pair[0]), int(pair[1])
 
 
@@ -316,9 +321,9 @@ def _check_fixed(fixed, n: int, joints: tuple[int, int]) -> np.ndarray:
     if isinstance(fixed, Mapping):
         for joint, angle in fixed.items():
             if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)):
-                raise ValueError(f"fixed keys are 1-based joint numbers, got {joint!r}")
+                raise InputError(f"fixed keys are 1-based joint numbers, got {joint!r}")
             if not 1 <= joint <= n - 2 or joint in joints:
-                raise ValueError(
+                raise InputError(
                     f"fixed joint {joint} must be a free joint off the grid, one of "
                     f"{[k for k in range(1, n - 1) if k not in joints]}"
                 )
@@ -326,13 +331,13 @@ def _check_fixed(fixed, n: int, joints: tuple[int, int]) -> np.ndarray:
         return check_finite(free, "fixed")
     values = check_vector(fixed, n - 2, "fixed")
     if values.ndim != 1:
-        raise ValueError(f"fixed must have shape ({n - 2},), got shape {values.shape}")
+        raise InputError(f"fixed must have shape ({n - 2},), got shape {values.shape}")
     return values.copy()
 
 
 def _check_index_options(index: str, scene, options: dict, n: int) -> dict:
     if index not in INDEX_OPTIONS:
-        raise ValueError(f"unknown index {index!r}; choose one of {sorted(INDEX_OPTIONS)}")
+        raise InputError(f"unknown index {index!r}; choose one of {sorted(INDEX_OPTIONS)}")
     unknown = sorted(set(options) - set(INDEX_OPTIONS[index]))
     if unknown:
         raise TypeError(
@@ -346,7 +351,7 @@ def _check_index_options(index: str, scene, options: dict, n: int) -> dict:
     ns.rank_tolerance(1.0, (1, 1), checked["rtol"])  # validates rtol
     if index == "amsip":
         if scene is None:
-            raise ValueError("index 'amsip' needs a scene (working objects and potential shells)")
+            raise InputError("index 'amsip' needs a scene (working objects and potential shells)")
         check_scene(scene)
         checked["ke"] = check_gain(options.get("ke", 1.0), "ke")
         checked["ku"] = check_gain(options.get("ku", 1.0), "ku")
@@ -354,15 +359,14 @@ def _check_index_options(index: str, scene, options: dict, n: int) -> dict:
 
 
 def _grid(step_deg: float) -> np.ndarray:
-    try:
-        step = float(step_deg)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"step_deg must be a number of degrees, got {step_deg!r}") from error
-    if not np.isfinite(step) or step <= 0 or step > 180:
-        raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
+    step = check_positive(step_deg, "step_deg", "degrees")
+    if step > 180:
+        raise InputError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}", name="step_deg")
     count = round(360.0 / step)
     if abs(count * step - 360.0) > 1e-9 * 360.0:
-        raise ValueError(f"step_deg must divide 360 evenly, got {step_deg!r}")
+        raise InputError(f"step_deg must divide 360 evenly, got {step_deg!r}", name="step_deg")
+    if count > MAX_GRID_POINTS:
+        raise ResourceLimitError("grid points per joint (360 / step_deg)", count, MAX_GRID_POINTS)
     return np.deg2rad(np.arange(count) * step)
 
 
@@ -415,7 +419,7 @@ def distribution_map(
         A :class:`DistributionMap`.
 
     Raises:
-        ValueError: a non-planar robot, a target that is not two finite numbers, grid joints that
+        InputError: a non-planar robot, a target that is not two finite numbers, grid joints that
             are not free, an unknown index or branch, ``"amsip"`` without a scene, a bad step.
         TypeError: an option the index does not take.
     """
@@ -424,11 +428,11 @@ def distribution_map(
     n = robot.n
     target = check_vector(target, 2, "target")
     if target.ndim != 1:
-        raise ValueError(f"target must have shape (2,), got shape {target.shape}")
+        raise InputError(f"target must have shape (2,), got shape {target.shape}")
     if index not in INDEX_OPTIONS:
-        raise ValueError(f"unknown index {index!r}; choose one of {sorted(INDEX_OPTIONS)}")
+        raise InputError(f"unknown index {index!r}; choose one of {sorted(INDEX_OPTIONS)}")
     if branch not in BRANCHES:
-        raise ValueError(f"branch must be one of {list(BRANCHES)}, got {branch!r}")
+        raise InputError(f"branch must be one of {list(BRANCHES)}, got {branch!r}")
     joints = _check_joints(joints, n)
     free = _check_fixed(fixed, n, joints)
     options = _check_index_options(index, scene, dict(index_kwargs), n)

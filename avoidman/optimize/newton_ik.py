@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_count, check_positive
+from ..errors import InputError
 from ..kinematics import Robot
 from .planar_ik import wrap_angle
+
+#: Bounds on the work of one solve: iterations per start, and random starts.
+MAX_ITERATIONS = 10_000
+MAX_STARTS = 10_000
 
 _NEXT = np.array([1, 2, 0])
 #: iterations over which a row must cut its squared error by 10 % or be given up.
@@ -52,7 +58,7 @@ class NewtonIK:
         bias: w̄ of the damping, in units of the arm's reach squared.
 
     Raises:
-        ValueError: the task has orientation rows, or an IK joint does not move the EE.
+        InputError: the task has orientation rows, or an IK joint does not move the EE.
     """
 
     def __init__(
@@ -69,7 +75,7 @@ class NewtonIK:
         bias: float = 1e-6,
     ) -> None:
         if np.any(robot.task_rows > 2):
-            raise ValueError(
+            raise InputError(
                 f"Newton IK solves position tasks ('xy', 'xyz'); task {robot.task!r} has "
                 "orientation rows"
             )
@@ -78,19 +84,17 @@ class NewtonIK:
         self.ik_index = np.asarray(ik_index, dtype=int)
         self.m = robot.m
         self.rows = robot.task_rows
-        self.tolerance = float(tolerance)
-        self.max_iterations = int(max_iterations)
-        if int(starts) < 1 or int(restarts) < 0 or int(max_iterations) < 1:
-            raise ValueError(
-                f"need starts ≥ 1, restarts ≥ 0 and max_iterations ≥ 1, got {starts}, "
-                f"{restarts}, {max_iterations}"
-            )
-        self.restarts = min(int(restarts), int(starts))
-        self.max_step = float(max_step)
+        self.tolerance = check_positive(tolerance, "tolerance")
+        self.max_iterations = check_count(
+            max_iterations, "max_iterations", minimum=1, limit=MAX_ITERATIONS
+        )
+        starts = check_count(starts, "starts", minimum=1, limit=MAX_STARTS)
+        self.restarts = min(check_count(restarts, "restarts"), starts)
+        self.max_step = check_positive(max_step, "max_step")
         self._ee_parent = int(chain.tip_parent[-1])
         self._ee_offset = chain.tip_offset[-1]
         if np.any(self.ik_index > self._ee_parent):
-            raise ValueError(
+            raise InputError(
                 f"IK joints {(self.ik_index + 1).tolist()} include joints after the EE's parent "
                 f"joint {self._ee_parent + 1}; they do not move the EE"
             )

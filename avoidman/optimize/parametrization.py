@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import engine
 from .._validation import as_float_array, check_finite, check_links, check_positive
+from ..errors import InputError
 from ..kinematics import Robot
 from ..nullspace import rank_tolerance, singular_values, velocity_scale
 from .newton_ik import NewtonIK
@@ -62,7 +63,7 @@ class Parametrization:
         seed: seed of those samples and of the restart starts.
 
     Raises:
-        ValueError: joint numbers out of range, overlapping, of the wrong count; an IK
+        InputError: joint numbers out of range, overlapping, of the wrong count; an IK
             sub-Jacobian that is rank-deficient at most sampled configurations (e.g. PA10 S1, S2,
             S3); a closed form asked for where it does not apply; Newton on a task with
             orientation rows; an unknown branch.
@@ -84,11 +85,11 @@ class Parametrization:
         seed: int = 0,
     ) -> None:
         if not isinstance(robot, Robot):
-            raise ValueError(f"robot must be an avoidman Robot, got {type(robot).__name__}")
+            raise InputError(f"robot must be an avoidman Robot, got {type(robot).__name__}")
         if branch not in BRANCHES or isinstance(branch, bool):
-            raise ValueError(f"branch must be +1, -1 or 'best', got {branch!r}")
+            raise InputError(f"branch must be +1, -1 or 'best', got {branch!r}")
         if method not in (None, "closed_form", "newton"):
-            raise ValueError(f"method must be 'closed_form', 'newton' or None, got {method!r}")
+            raise InputError(f"method must be 'closed_form', 'newton' or None, got {method!r}")
         self.robot = robot
         n = robot.n
         self.tolerance = check_positive(tolerance, "tolerance")
@@ -113,14 +114,14 @@ class Parametrization:
         if method is None:
             method = "closed_form" if closed_form_possible and pair_is_last else "newton"
         if method == "closed_form" and not (closed_form_possible and pair_is_last):
-            raise ValueError(
+            raise InputError(
                 "the closed form needs a planar arm with task 'xy' and IK joints "
                 f"({n - 1}, {n}); got task {robot.task!r}, IK joints {self.ik_joints}, "
                 f"planar={lengths is not None}"
             )
         self.method = method
         if method == "newton" and branch == "best":
-            raise ValueError("branch='best' applies to the closed form only; Newton has no branch")
+            raise InputError("branch='best' applies to the closed form only; Newton has no branch")
         self.branch = branch
         self._lengths = lengths
         self._base = robot.chain.placement_translation[0].copy()
@@ -280,14 +281,14 @@ class Parametrization:
             one gene vector (n,) and a scalar bool.
 
         Raises:
-            ValueError: genes of the wrong width or not finite, a target of the wrong dimension or
+            InputError: genes of the wrong width or not finite, a target of the wrong dimension or
                 not finite, a warm start of the wrong shape, ``branch="best"`` without an explicit
                 branch.
         """
         genes = as_float_array(genes, "genes")
         single = genes.ndim == 1
         if genes.ndim not in (1, 2) or genes.shape[-1] != self.n_genes:
-            raise ValueError(
+            raise InputError(
                 f"genes must have shape ({self.n_genes},) or (B, {self.n_genes}) for free joints "
                 f"{self.free_joints}, got shape {genes.shape}"
             )
@@ -301,7 +302,7 @@ class Parametrization:
             if warm_start.shape == (n,):
                 warm_start = np.broadcast_to(warm_start, (batch, n))
             if warm_start.shape != (batch, n):
-                raise ValueError(
+                raise InputError(
                     f"warm_start must have shape ({n},) or ({batch}, {n}), got {warm_start.shape}"
                 )
         q, ok = self.decode_trusted(genes, target, warm_start, branch)
@@ -335,7 +336,7 @@ class Parametrization:
         m = self.robot.m
         target = as_float_array(target, "target")
         if not (target.shape == (m,) or target.shape == (batch, m)):
-            raise ValueError(
+            raise InputError(
                 f"target must have shape ({m},) (task {self.robot.task!r}) or ({batch}, {m}), "
                 f"got shape {target.shape}"
             )
@@ -346,13 +347,13 @@ class Parametrization:
         if self.method == "closed_form":
             if branch is None:
                 if self.branch == "best":
-                    raise ValueError(
+                    raise InputError(
                         "this parametrization has branch='best': pass branch=+1 or -1 to decode "
                         "(OneStepGA tries both and keeps the fitter)"
                     )
                 branch = self.branch
             if branch not in (1, -1):
-                raise ValueError(f"branch must be +1 or -1, got {branch!r}")
+                raise InputError(f"branch must be +1 or -1, got {branch!r}")
             q, ok, points = self._planar_solve(genes, target, branch)
             if self._limited:
                 q, ok = self._enforce_limits(q, ok)
@@ -403,7 +404,7 @@ class Parametrization:
         deficient = np.count_nonzero(rank < self.robot.m)
         if deficient * 2 >= total:
             names = [self.robot.joint_names[k] for k in self.ik_index]
-            raise ValueError(
+            raise InputError(
                 f"IK joints {self.ik_joints} ({', '.join(names)}) cannot solve the "
                 f"{self.robot.task!r} task: their sub-Jacobian has rank {int(np.median(rank))} < "
                 f"m = {self.robot.m} at {deficient} of {total} random configurations; choose "
@@ -417,16 +418,16 @@ def _joint_sets(robot: Robot, free_joints, ik_joints):
     if free_joints is not None:
         free = tuple(check_links(list(free_joints), n, "free joint"))
         if len(free) != n - m or len(set(free)) != len(free):
-            raise ValueError(
+            raise InputError(
                 f"free_joints must be {n - m} distinct joint numbers (n − m), got {list(free)}"
             )
     if ik_joints is not None:
         ik = tuple(check_links(list(ik_joints), n, "IK joint"))
         if len(ik) != m or len(set(ik)) != len(ik):
-            raise ValueError(f"ik_joints must be {m} distinct joint numbers (m), got {list(ik)}")
+            raise InputError(f"ik_joints must be {m} distinct joint numbers (m), got {list(ik)}")
         ik = tuple(sorted(ik))
     if free is not None and ik is not None and set(free) & set(ik):
-        raise ValueError(f"free_joints {list(free)} and ik_joints {list(ik)} overlap")
+        raise InputError(f"free_joints {list(free)} and ik_joints {list(ik)} overlap")
     return free, ik
 
 
@@ -449,6 +450,6 @@ def _greedy_ik_joints(robot: Robot, samples: int, seed: int) -> tuple[int, ...]:
             chosen.append(k)
         if len(chosen) == robot.m:
             return tuple(j + 1 for j in chosen)
-    raise ValueError(
+    raise InputError(
         f"{robot.name}: no {robot.m} joints make the {robot.task!r} IK sub-Jacobian full rank"
     )
