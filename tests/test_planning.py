@@ -45,9 +45,9 @@ def test_the_ga_plan_is_reproducible(pa10_case):
 
 
 def test_generation_counts_must_be_positive():
-    with pytest.raises(ValueError, match="at least 1"):
+    with pytest.raises(ValueError, match="generations must be an integer >= 1"):
         PathPlanning(generations=0)
-    with pytest.raises(ValueError, match="at least 1"):
+    with pytest.raises(ValueError, match="generations must be an integer >= 1"):
         PathPlanning(first_generations=0)
 
 

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._validation import check_count
+from ..errors import InputError
 from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
 from .base import Command, ControlContext, Controller
@@ -101,19 +103,14 @@ class PathPlanning(Controller):
         self.lead = float(lead)
         self.map_step_deg = float(map_step_deg)
         self.progress = progress
-        self.first_generations = int(first_generations)
-        self.generations = int(generations)
-        if self.first_generations < 1 or self.generations < 1:
-            raise ValueError(
-                "first_generations and generations must be at least 1, got "
-                f"{first_generations!r} and {generations!r}"
-            )
+        self.first_generations = check_count(first_generations, "first_generations", minimum=1)
+        self.generations = check_count(generations, "generations", minimum=1)
         self.horizon = 0.0
 
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
         if context.path is None:
-            raise ValueError("PathPlanning needs the whole path (an off-line planner)")
+            raise InputError("PathPlanning needs the whole path (an off-line planner)")
         self.plan = self.make_plan(context)
 
     # ------------------------------------------------------------------ planning

@@ -7,6 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from .._validation import check_positive, finite_array
+from ..errors import InputError
 from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
 from .base import Command, ControlContext, Controller
@@ -107,17 +109,12 @@ class MultiplePreview(Controller):
         immigrants: int = 0,
         **ga_options,
     ) -> None:
-        weights = np.asarray(weights, dtype=float)
-        if (
-            weights.ndim != 1
-            or weights.size == 0
-            or np.any(~np.isfinite(weights))
-            or np.any(weights <= 0)
-        ):
-            raise ValueError(f"weights must be positive numbers, got {weights.tolist()}")
-        if not np.isfinite(horizon) or horizon <= 0:
-            raise ValueError(f"horizon must be a positive number of seconds, got {horizon}")
-        self.step_ahead = float(horizon)
+        weights = finite_array(weights, "weights", shape=(None,))
+        if weights.size == 0 or np.any(weights <= 0):
+            raise InputError(
+                f"weights must be positive numbers, got {weights.tolist()}", name="weights"
+            )
+        self.step_ahead = check_positive(horizon, "horizon", "seconds")
         self.weights = weights / weights.sum()
         self.horizon = self.step_ahead * weights.size
         self.kv = kv

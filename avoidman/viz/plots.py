@@ -30,7 +30,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 from matplotlib.patches import Polygon as PolygonPatch
 
+from .._validation import check_nonnegative, check_positive
 from ..analysis import AvoidanceAnalysis, analyze
+from ..errors import InputError
 from ..scene import Polygon, Scene
 
 #: Colour cycle of the per-link ellipses.
@@ -91,19 +93,17 @@ def draw_planar_arm(
         The analysis used (so callers can print its numbers).
 
     Raises:
-        ValueError: q of the wrong shape, an analysis of another configuration, a bad scale.
+        InputError: q of the wrong shape, an analysis of another configuration, a bad scale.
     """
     q = robot.check_q(q)
     if q.ndim != 1:
-        raise ValueError(f"draw_planar_arm draws one configuration, got q of shape {q.shape}")
-    if not np.isfinite(ellipse_scale) or ellipse_scale < 0:
-        raise ValueError(f"ellipse_scale must be a finite number >= 0, got {ellipse_scale!r}")
-    if not np.isfinite(length_unit) or length_unit <= 0:
-        raise ValueError(f"length_unit must be a finite positive number, got {length_unit!r}")
+        raise InputError(f"draw_planar_arm draws one configuration, got q of shape {q.shape}")
+    ellipse_scale = check_nonnegative(ellipse_scale, "ellipse_scale")
+    length_unit = check_positive(length_unit, "length_unit")
     if analysis is None:
         analysis = analyze(robot, q)
     elif analysis.q.shape != q.shape or not np.allclose(analysis.q, q):
-        raise ValueError("analysis belongs to another configuration than q")
+        raise InputError("analysis belongs to another configuration than q")
     points = analysis.tips[:, :2] / length_unit
     if ellipses:
         for i in range(1, robot.n):

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..._validation import finite_array
+from ...errors import InputError
+
 # ---------------------------------------------------------------------------------- transforms
 
 
@@ -218,11 +221,9 @@ def resample_polyline(points: np.ndarray, count: int) -> np.ndarray:
 
 def as_points3(points, name: str = "points") -> np.ndarray:
     """Points (k, 2) or (k, 3) as (k, 3) floats, planar points put in z = 0."""
-    p = np.asarray(points, dtype=float)
+    p = finite_array(points, name)
     if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise ValueError(f"{name} must have shape (k, 2) or (k, 3), got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be finite")
+        raise InputError(f"{name} must have shape (k, 2) or (k, 3), got {p.shape}", name=name)
     if p.shape[1] == 2:
         p = np.column_stack([p, np.zeros(len(p))])
     return p
@@ -244,7 +245,7 @@ def triangulate_polygon(vertices) -> np.ndarray:
     """
     v = np.asarray(vertices, dtype=float)[:, :2]
     if len(v) < 3:
-        raise ValueError(f"a polygon needs at least 3 vertices, got {len(v)}")
+        raise InputError(f"a polygon needs at least 3 vertices, got {len(v)}")
     order = list(range(len(v)))
     if _signed_area(v) < 0:
         order.reverse()

@@ -13,6 +13,7 @@ import numpy as np
 from meshcat.animation import Animation
 from meshcat.commands import SetAnimation, SetProperty
 
+from ..._validation import check_positive
 from ...analysis import AvoidanceAnalysis, analyze
 from ...errors import InputError, ViewerError
 from . import camera, shapes
@@ -87,8 +88,8 @@ class Viewer:
         quiet: bool = False,
     ) -> None:
         if max_rate is not None:
-            _positive(max_rate, "max_rate")
-        _positive(timeout, "timeout")
+            check_positive(max_rate, "max_rate")
+        check_positive(timeout, "timeout")
         self.robot = robot
         self.max_rate = None if max_rate is None else float(max_rate)
         self._interval = 0.0 if max_rate is None else 1.0 / float(max_rate)
@@ -97,12 +98,12 @@ class Viewer:
         self.ellipsoid_scale = (
             default_scale(robot, self.reach)
             if ellipsoid_scale is None
-            else _positive(ellipsoid_scale, "ellipsoid_scale")
+            else check_positive(ellipsoid_scale, "ellipsoid_scale")
         )
         self.thickness = (
             THICKNESS_FRACTION * self.reach
             if thickness is None
-            else _positive(thickness, "thickness")
+            else check_positive(thickness, "thickness")
         )
         self._conn = open_connection(zmq_url, port, live, timeout)
         self._server: subprocess.Popen | None = self._conn.server_proc
@@ -532,13 +533,3 @@ class Viewer:
     def static_html(self) -> str:
         """The self-contained HTML page of the current scene."""
         return self._vis.static_html()
-
-
-def _positive(value, name: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"must be a positive number, got {value!r}", name=name) from None
-    if not math.isfinite(number) or number <= 0:
-        raise InputError(f"must be a finite positive number, got {value!r}", name=name)
-    return number
