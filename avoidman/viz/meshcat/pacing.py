@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
 import time
 
-from ...errors import InputError
+from ..._validation import check_positive
 
 MAX_LAG = 0.25
 """Seconds of wall clock a paced run may fall behind before it stops trying to catch up."""
@@ -32,10 +31,7 @@ class Pacer:
     """
 
     def __init__(self, speed: float = 1.0) -> None:
-        speed = float(speed)
-        if not math.isfinite(speed) or speed <= 0:
-            raise InputError(f"must be a finite positive number, got {speed!r}", name="speed")
-        self.speed = speed
+        self.speed = check_positive(speed, "speed")
         self._anchor: tuple[float, float] | None = None
         self.lag = 0.0
         """Wall-clock seconds the run fell behind the pace (and did not make up)."""

@@ -8,7 +8,7 @@ import numpy as np
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from meshcat.path import Path as MeshcatPath
 
-from ...errors import InputError
+from ..._validation import check_count, check_positive
 from . import shapes
 
 DEFAULT_BUDGET = 3600
@@ -52,11 +52,8 @@ class Recording:
     )
 
     def __init__(self, root: MeshcatPath, fps: float, budget: int = DEFAULT_BUDGET) -> None:
-        fps = float(fps)
-        if not math.isfinite(fps) or fps <= 0:
-            raise InputError(f"must be a finite positive number, got {fps!r}", name="fps")
-        if int(budget) != budget or budget < 2:
-            raise InputError(f"must be an integer >= 2, got {budget!r}", name="budget")
+        fps = check_positive(fps, "fps")
+        budget = check_count(budget, "budget", minimum=2)
         self.root = root
         self.fps = fps
         self.budget = int(budget)

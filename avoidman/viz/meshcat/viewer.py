@@ -13,7 +13,7 @@ import numpy as np
 from meshcat.animation import Animation
 from meshcat.commands import SetAnimation, SetProperty
 
-from ..._validation import check_positive
+from ..._validation import check_nonnegative, check_positive
 from ...analysis import AvoidanceAnalysis, analyze
 from ...errors import InputError, ViewerError
 from . import camera, shapes
@@ -189,8 +189,8 @@ class Viewer:
             ViewerError: the view is not live, or its server stopped meanwhile.
             KeyboardInterrupt: Ctrl-C (the caller decides what it means).
         """
-        if seconds is not None and (not math.isfinite(seconds) or seconds < 0):
-            raise InputError(f"must be a number of seconds >= 0, got {seconds!r}", name="seconds")
+        if seconds is not None:
+            seconds = check_nonnegative(seconds, "seconds")
         if not self.flush(self._conn.timeout):
             raise ViewerError(f"the meshcat view is not live ({self._conn.failure or 'headless'})")
         deadline = None if seconds is None else time.monotonic() + seconds
