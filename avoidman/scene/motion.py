@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import as_float_array, check_finite, check_positive, finite_array
 from ..errors import InputError
 
 _EYE = np.eye(3)
@@ -185,10 +186,7 @@ class Stationary(Motion):
 
 def _vector(value, name: str, *, planar_scalar: bool = False) -> np.ndarray:
     """A 3-vector from 2 or 3 numbers (or, with ``planar_scalar``, one number about z)."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"must be numbers, got {value!r}", name=name) from exc
+    arr = np.array(as_float_array(value, name, "numbers"))  # a private copy, made read-only
     if planar_scalar and arr.ndim == 0:
         arr = np.array([0.0, 0.0, float(arr)])
     if arr.shape == (2,):
@@ -196,8 +194,7 @@ def _vector(value, name: str, *, planar_scalar: bool = False) -> np.ndarray:
     if arr.shape != (3,):
         what = "a number (about z) or 3 numbers" if planar_scalar else "2 or 3 numbers"
         raise InputError(f"must be {what}, got shape {arr.shape}", name=name)
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"must be finite, got {arr.tolist()}", name=name)
+    check_finite(arr, name)
     arr.setflags(write=False)
     return arr
 
@@ -273,14 +270,10 @@ class Waypoints(Motion):
     kind = "waypoints"
 
     def __init__(self, times, translations, rotations=None) -> None:
-        try:
-            tau = np.array(times, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"must be numbers, got {times!r}", name="times") from exc
+        tau = np.array(as_float_array(times, "times", "numbers"))
         if tau.ndim != 1 or tau.size < 2:
             raise InputError(f"must be 2 or more times, got shape {tau.shape}", name="times")
-        if not np.all(np.isfinite(tau)):
-            raise InputError(f"must be finite, got {tau.tolist()}", name="times")
+        check_finite(tau, "times")
         steps = np.diff(tau)
         if np.any(steps <= 0.0):
             j = int(np.flatnonzero(steps <= 0.0)[0])
@@ -290,17 +283,13 @@ class Waypoints(Motion):
                 name="times",
             )
         k = tau.size
-        try:
-            p = np.array(translations, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"must be numbers, got {translations!r}", name="translations") from exc
+        p = np.array(as_float_array(translations, "translations", "numbers"))
         if p.ndim != 2 or p.shape[0] != k or p.shape[1] not in (2, 3):
             raise InputError(
                 f"must have shape ({k}, 2) or ({k}, 3), one per time, got {p.shape}",
                 name="translations",
             )
-        if not np.all(np.isfinite(p)):
-            raise InputError("must be finite", name="translations")
+        check_finite(p, "translations")
         if p.shape[1] == 2:
             p = np.column_stack([p, np.zeros(k)])
         self.times = tau
@@ -318,12 +307,7 @@ class Waypoints(Motion):
     def _rotations(rotations, k: int) -> np.ndarray:
         if rotations is None:
             return np.repeat(np.eye(3)[None], k, axis=0)
-        try:
-            r = np.array(rotations, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"must be numbers, got {rotations!r}", name="rotations") from exc
-        if not np.all(np.isfinite(r)):
-            raise InputError("must be finite", name="rotations")
+        r = np.array(finite_array(rotations, "rotations"))  # a private copy, made read-only
         if r.shape == (k,):
             return np.array([_z_rotation(a) for a in r])
         if r.shape == (k, 3):
@@ -430,10 +414,8 @@ class FunctionMotion(Motion):
             raise InputError(
                 f"must be callable t -> pose, got {type(function).__name__}", name="function"
             )
-        if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
-            raise InputError(f"must be a positive number of seconds, got {step!r}", name="step")
         self.function = function
-        self.step = float(step)
+        self.step = check_positive(step, "step", "seconds")
 
     def _call(self, t: float) -> Pose:
         try:

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import math
-import numbers
-
 import numpy as np
 
+from .._validation import check_nonnegative
 from ..errors import InputError
 
 #: Chords of the visible path shorter than this (m) are not bisected further: the remaining error.
@@ -16,12 +14,7 @@ SAMPLES = 16
 
 
 def _radius(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InputError(f"must be a number of metres, got {value!r}", name=name)
-    radius = float(value)
-    if not math.isfinite(radius) or radius < 0.0:
-        raise InputError(f"must be a finite number of metres >= 0, got {value!r}", name=name)
-    return radius
+    return check_nonnegative(value, name, "metres")
 
 
 def _embed(points: np.ndarray) -> np.ndarray:
