@@ -45,6 +45,7 @@ def screenshot(
     *,
     size: tuple[int, int] = (1024, 768),
     budget_ms: int = 8000,
+    wall_ms: int | None = None,
     browser: str | None = None,
     timeout: float = 90.0,
 ) -> Path:
@@ -55,6 +56,8 @@ def screenshot(
         path: where the PNG goes.
         size: window width and height in pixels.
         budget_ms: virtual time the page gets to load and render before the shot.
+        wall_ms: instead, real milliseconds before the shot (``--timeout``): for a page that
+            streams, such as a viewer's during a run, whose virtual time never runs out.
         browser: the Chromium executable (default: :func:`find_chromium`).
         timeout: seconds before the browser is given up on.
 
@@ -75,7 +78,9 @@ def screenshot(
             browser,
             *CHROMIUM_FLAGS,
             f"--user-data-dir={profile}",
-            f"--virtual-time-budget={int(budget_ms)}",
+            f"--virtual-time-budget={int(budget_ms)}"
+            if wall_ms is None
+            else f"--timeout={int(wall_ms)}",
             f"--window-size={int(size[0])},{int(size[1])}",
             f"--screenshot={path}",
             url,

@@ -7,14 +7,22 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
 
 import matplotlib.colors
 import matplotlib.image
 import numpy as np
 import pytest
-from chromium import color_mask, find_chromium, snapshot
+from chromium import color_mask, find_chromium, screenshot, snapshot
 
 import avoidman as am
+from avoidman.kinematics import robots_directory
 from avoidman.viz.meshcat import COLOR_COMPLETE, COLOR_PARTIAL, Viewer
 
 SIZE = (1024, 768)
@@ -125,12 +133,140 @@ def test_no_ellipsoid_colours_without_ellipsoids(planar_shots, source):
     assert (matplotlib.colors.rgb_to_hsv(image[..., :3])[..., 1] > 0.45).sum() > 2000
 
 
-def test_partial_discs_only_on_the_pa10(chromium, tmp_path):
+PA10_MIN_PARTIAL = 2000
+"""Magenta pixels the PA10's discs must show at PA10_Q (2838 measured with the translucent robot
+and the default scale; 952 when the opaque links hid them at scale 1)."""
+
+
+def test_pa10_discs_show_through_its_links_in_the_default_view(chromium, tmp_path):
     robot = am.load_robot("pa10")
     analysis = am.analyze(robot, PA10_Q)
     assert "partial" in set(analysis.kind) and "complete" not in set(analysis.kind)
-    with Viewer(robot, quiet=True, ellipsoid_scale=3.0) as viewer:
+    with Viewer(robot, live=False) as viewer:  # the default scale, camera and materials
         viewer.display(PA10_Q, analysis, force=True)
-        image = _image(snapshot(viewer, tmp_path / "pa10.png", browser=chromium))
-    assert color_mask(image, COLOR_PARTIAL).sum() > PRESENT
+        image = _image(snapshot(viewer, tmp_path / "pa10.png", html=True, browser=chromium))
+    assert color_mask(image, COLOR_PARTIAL).sum() > PA10_MIN_PARTIAL
     assert color_mask(image, COLOR_COMPLETE).sum() < ABSENT
+
+
+BUNDLED = sorted(p.stem for p in robots_directory().glob("*.urdf"))
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_every_bundled_robot_shows_its_ellipsoids_by_default(chromium, tmp_path, name):
+    robot = am.load_robot(name)
+    rng = np.random.default_rng(7)
+    low = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    high = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    q = rng.uniform(0.8 * low, 0.8 * high)
+    analysis = am.analyze(robot, q)
+    assert np.any(analysis.rank > 0)
+    with Viewer(robot, live=False) as viewer:
+        viewer.display(q, analysis, force=True)
+        image = _image(snapshot(viewer, tmp_path / f"{name}.png", html=True, browser=chromium))
+    shown = color_mask(image, COLOR_COMPLETE).sum() + color_mask(image, COLOR_PARTIAL).sum()
+    assert shown > PRESENT * int(np.sum(analysis.rank > 0)) / 2
+
+
+# ------------------------------------------------------------------------- the demo, watched live
+LIVE_SIZE = (800, 600)
+
+
+class _Lines:
+    """A process's output lines as they come, read by a thread, with their arrival times."""
+
+    def __init__(self, stream) -> None:
+        self.lines: list[tuple[float, str]] = []
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for line in stream:
+            self.lines.append((time.monotonic(), line))
+
+    def wait_for(self, marker: str, timeout: float = 240.0) -> tuple[float, str]:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for when, line in list(self.lines):
+                if marker in line:
+                    return when, line
+            if not self._thread.is_alive():
+                break
+            time.sleep(0.1)
+        text = "".join(line for _, line in self.lines)
+        raise AssertionError(f"no {marker!r} in the demo's output: {text!r}")
+
+
+def _ellipsoid_pixels(image) -> np.ndarray:
+    return color_mask(image, COLOR_COMPLETE) | color_mask(image, COLOR_PARTIAL)
+
+
+def _live_shot(url, path, chromium, attempts: int = 3) -> np.ndarray:
+    """A screenshot of the live page once it shows the arm (a loaded machine may catch the
+    page before the scene has arrived: then it tries again)."""
+    for _ in range(attempts):
+        image = matplotlib.image.imread(
+            str(screenshot(url, path, size=LIVE_SIZE, wall_ms=8000, browser=chromium))
+        )
+        assert image.shape[:2] == (LIVE_SIZE[1], LIVE_SIZE[0])
+        if _ellipsoid_pixels(image).sum() > PRESENT / 2:
+            break
+    return image
+
+
+def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, tmp_path):
+    """Chromium connects to a running ``avoidman demo`` (paced at half real time: 100 s) twice,
+    seconds apart: the arm's ellipsoids are elsewhere; after the run the held view answers."""
+    out = tmp_path / "demo"
+    demo = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "avoidman",
+            "demo",
+            "--out",
+            str(out),
+            "--quiet",
+            "--hold",
+            "300",
+            "--speed",
+            "0.5",
+        ],
+        cwd=Path(__file__).resolve().parents[1],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        output = _Lines(demo.stdout)
+        url = output.wait_for("meshcat: http://127.0.0.1:")[1].split()[-1]
+        first = _live_shot(url, tmp_path / "first.png", chromium)
+        time.sleep(3.0)
+        second = _live_shot(url, tmp_path / "second.png", chromium)
+        done = time.monotonic()
+        ended, _ = output.wait_for("wrote ")  # the run's end: after both screenshots
+        assert ended > done, "the run ended before the second screenshot"
+        a, b = _ellipsoid_pixels(first), _ellipsoid_pixels(second)
+        assert a.sum() > PRESENT / 2 and b.sum() > PRESENT / 2  # the arm is drawn in both
+        moved = a ^ b
+        assert moved.sum() > PRESENT / 2  # ... and its ellipsoids moved between them
+        rows, cols = np.nonzero(moved)  # where the pictures differ is where the arm is
+        box = np.nonzero(a | b)
+        assert box[0].min() <= np.median(rows) <= box[0].max()
+        assert box[1].min() <= np.median(cols) <= box[1].max()
+        _, held = output.wait_for("serving the recorded run at")
+        assert url in held
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200 and b"MeshCat" in page.read()
+        # nothing streams any more: virtual time waits for the scene and the recording to load
+        replay = _image(screenshot(url, tmp_path / "held.png", browser=chromium))
+        assert _ellipsoid_pixels(replay).sum() > PRESENT / 2
+        demo.send_signal(signal.SIGINT)
+        _, stderr = demo.communicate(timeout=60)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    assert demo.returncode == 0, stderr
+    assert (out / "replay.html").stat().st_size > 100_000
+    print("screenshots:", *sorted(tmp_path.glob("*.png")))

@@ -253,7 +253,9 @@ def test_collisions_are_measured_against_the_true_moving_world(hidden_world):
     q0 = am.optimize.planar_ik(np.ones(4), np.array([0.4, 1.2]), path.position(0.0))[0]
     tips = robot.tip_positions(q0)
     joint = tips[2, :2]  # a disc that drives into the standing arm's joint 2 at t = 1 s
-    disc = MovingObject(_square(joint + np.array([0.3, 0.0]), 0.05, "ram"), ConstantVelocity([-0.3, 0.0]))
+    disc = MovingObject(
+        _square(joint + np.array([0.3, 0.0]), 0.05, "ram"), ConstantVelocity([-0.3, 0.0])
+    )
     scene = DynamicScene([disc], PotentialShells(0.05))
     log = simulate(robot, path, NoPreview(), scene=scene, q0=q0, duration=2.0, progress=False)
     first = log.summary()["first_collision_time_s"]

@@ -885,3 +885,188 @@ def test_batched_segments_and_decomposition_match_the_single_ones():
             ]
         )
         np.testing.assert_allclose(back, rotations[k], atol=1e-12)
+
+
+# ------------------------------------------------------------------------- pacing and holding
+class _FakeClock:
+    """time.monotonic and time.sleep of the pacing module, on a clock that only sleeps move."""
+
+    def __init__(self, monkeypatch) -> None:
+        from avoidman.viz.meshcat import pacing
+
+        self.now = 100.0
+        self.slept: list[float] = []
+        monkeypatch.setattr(pacing.time, "monotonic", lambda: self.now)
+        monkeypatch.setattr(pacing.time, "sleep", self.sleep)
+
+    def sleep(self, seconds: float) -> None:
+        self.slept.append(seconds)
+        self.now += seconds
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0, 4.0])
+def test_pacer_holds_simulated_time_to_the_wall_clock(monkeypatch, speed):
+    from avoidman.viz.meshcat import Pacer
+
+    clock = _FakeClock(monkeypatch)
+    pacer = Pacer(speed)
+    start = clock.now
+    for k in range(31):
+        clock.now += 0.002  # the step's own computing time
+        pacer.wait(k / 30)
+        assert clock.now - start == pytest.approx(0.002 + k / 30 / speed)  # anchored at k = 0
+    assert pacer.lag == 0.0
+
+
+def test_pacer_does_not_rush_after_a_stall(monkeypatch):
+    from avoidman.viz.meshcat import Pacer
+
+    clock = _FakeClock(monkeypatch)
+    pacer = Pacer(1.0)
+    for k in range(10):
+        pacer.wait(k / 30)
+    clock.now += 2.0  # a 2 s stall between two frames
+    pacer.wait(10 / 30)
+    assert pacer.lag == pytest.approx(2.0 - 1 / 30)
+    clock.slept.clear()
+    for k in range(11, 20):
+        pacer.wait(k / 30)
+    np.testing.assert_allclose(clock.slept, 1 / 30)  # one period each, no burst to catch up
+
+
+@pytest.mark.parametrize("speed", [0.0, -1.0, float("nan"), float("inf")])
+def test_pace_rejects_speeds_that_are_not_finite_and_positive(planar4, speed):
+    viewer = Viewer(planar4, live=False)
+    with pytest.raises(ValueError, match="speed"):
+        viewer.pace(speed)
+
+
+def test_paced_display_waits_for_the_simulated_time(planar4, monkeypatch):
+    clock = _FakeClock(monkeypatch)
+    viewer = Viewer(planar4, live=False)
+    viewer.pace(2.0)
+    start = clock.now
+    for k in range(16):
+        viewer.display(PLANAR_Q, t=k / 30)
+    assert clock.now - start == pytest.approx(15 / 30 / 2.0)
+    viewer.pace(None)
+    viewer.display(PLANAR_Q, t=100.0)
+    assert clock.now - start == pytest.approx(15 / 30 / 2.0)  # unpaced: no waiting
+
+
+def test_serve_holds_a_live_view_and_refuses_a_headless_one(planar4):
+    from avoidman.errors import InputError
+
+    with Viewer(planar4, quiet=True) as viewer:
+        viewer.display(PLANAR_Q, force=True)
+        start = time.monotonic()
+        viewer.serve(0.3)
+        assert time.monotonic() - start >= 0.3
+        assert viewer.live
+        with pytest.raises(InputError):
+            viewer.serve(float("nan"))
+    with pytest.raises(ViewerError, match="not live"):
+        Viewer(planar4, live=False).serve(0.1)
+
+
+def test_wait_returns_once_a_browser_connects_and_get_image_says_why_not(planar4):
+    import threading
+    import urllib.request
+
+    from tornado.websocket import websocket_connect
+
+    with Viewer(planar4, quiet=True) as viewer:
+        assert viewer._conn.clients() == 0
+        with pytest.raises(ViewerError, match="no browser"):
+            viewer._conn.wait(timeout=0.3)
+        assert urllib.request.urlopen(viewer.url, timeout=10).status == 200
+        done = threading.Event()
+
+        def browser():  # a websocket client, as meshcat's page opens one
+            import asyncio
+
+            async def run():
+                ws = await websocket_connect(viewer.url.replace("http", "ws").split("/static")[0])
+                while not done.is_set():
+                    await asyncio.sleep(0.05)
+                ws.close()
+
+            asyncio.run(run())
+
+        thread = threading.Thread(target=browser, daemon=True)
+        thread.start()
+        try:
+            assert viewer.visualizer.wait() == 1
+        finally:
+            done.set()
+            thread.join(5)
+        with pytest.raises(ViewerError, match="get_image"):
+            viewer.visualizer.get_image()
+
+
+# ------------------------------------------------------------------------- the recording's budget
+def test_a_recording_over_budget_keeps_the_state_of_every_kept_frame(planar4):
+    viewer = Viewer(planar4, live=False, max_rate=None)  # every frame drawn: seen = recorded
+    viewer.start_recording(fps=30, budget=64)
+    seen = {}
+    for k in range(1000):
+        q, ghosts, window = _frame_inputs(k)
+        shown = k % 7 < 4  # ghosts toggled on odd and even frames alike
+        viewer.display(q, t=k / 30, ghosts=ghosts if shown else [], window=window)
+        seen[k] = (viewer.node_transform("avoidance/link_2"), shown)
+    recording = viewer.recording
+    d = recording.decimation
+    assert d == 16 and recording.fps == pytest.approx(30 / d)
+    assert 32 <= recording.last_frame + 1 <= 64
+    animation = viewer.stop_recording()
+    clips = {path.lower(): clip for path, clip in animation.clips.items()}
+    track = clips["/meshcat/avoidance/link_2"].tracks["position"]
+    assert len(track.frames) <= 64
+    for frame, value in zip(track.frames, track.values, strict=True):
+        original = frame * d  # a kept frame holds the state of the frame twice its number, ...
+        np.testing.assert_allclose(value, seen[original][0][:3, 3], atol=1e-6)
+    flags = clips["/meshcat/ghosts/0"].tracks["visible"]
+    state = dict(zip(flags.frames, flags.values, strict=True))
+    current = None
+    for frame in range(max(flags.frames) + 1):
+        current = state.get(frame, current)
+        assert current == seen[frame * d][1], frame
+
+
+def test_recording_rejects_a_bad_budget(planar4):
+    viewer = Viewer(planar4, live=False)
+    with pytest.raises(ValueError, match="budget"):
+        viewer.start_recording(budget=1)
+    with pytest.raises(ValueError, match="fps"):
+        viewer.start_recording(fps=0)
+
+
+def test_an_hour_recorded_at_30_fps_stays_within_the_budget():
+    """108 000 frames of 60 moving nodes: rows and the packed animation bounded by the budget."""
+    from meshcat.commands import SetAnimation
+    from meshcat.path import Path as MeshcatPath
+
+    from avoidman.viz.meshcat import DEFAULT_BUDGET, Recording
+
+    nodes = 60
+    recording = Recording(MeshcatPath(("meshcat",)), fps=30)
+    paths = tuple(f"node_{i}" for i in range(nodes))
+    rng = np.random.default_rng(0)
+    base = np.tile(np.eye(4), (nodes, 1, 1))
+    peak = 0
+    for k in range(3600 * 30):
+        frame = recording.frame(k / 30, 0.0)
+        if frame is None:
+            continue  # the rate halved: this frame is not kept
+        matrices = base.copy()
+        matrices[:, :3, 3] = rng.normal(size=(nodes, 3))  # every node moves every frame
+        recording.add(frame, paths, matrices, {"node_0": k % 2 == 0})
+        if k % 997 == 0:
+            peak = max(peak, recording.rows())
+    assert peak <= (DEFAULT_BUDGET + Recording.CHUNK) * (nodes + 1)
+    assert DEFAULT_BUDGET // 2 <= recording.last_frame + 1 <= DEFAULT_BUDGET
+    packed = encoder.pack_set_animation(SetAnimation(recording.array_animation()))
+    # each kept frame: at most 2 keys (a change and a hold) of 3 properties per node
+    per_key = 30  # bytes: {"time": f, "value": [3 or 4 float64]} is 22-49 bytes, 30 on average
+    assert len(packed) < 2 * 3 * nodes * DEFAULT_BUDGET * 1.7 * per_key
+    print(f"1 h at 30 fps: {recording!r}, peak rows {peak}, animation {len(packed) / 1e6:.1f} MB")

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import json
-import time
-from pathlib import Path
+
+from . import _live
 
 DEMOS = {
     "planar": ("planar_steps", "multiple"),
@@ -18,8 +18,10 @@ def register(subparsers) -> None:
         help="the main job: multiple preview control with the live meshcat view",
         description=(
             "Runs the multiple-preview experiment on a bundled scenario while meshcat draws the "
-            "robot and its avoidance ellipsoids live (127.0.0.1 only), then writes the summary, "
-            "the log, the figures and a self-contained HTML replay."
+            "robot and its avoidance ellipsoids live (127.0.0.1 only) at real time, writes the "
+            "summary, the log, the figures and a self-contained HTML replay, then keeps serving "
+            "the recorded run (meshcat's Animations controls replay it) until Ctrl-C. Ctrl-C "
+            "during the run stops it and still writes what was recorded."
         ),
     )
     parser.add_argument("which", nargs="?", choices=sorted(DEMOS), default="planar")
@@ -27,9 +29,9 @@ def register(subparsers) -> None:
     parser.add_argument("--out", default="avoidman-out", help="output directory")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
-    parser.add_argument(
-        "--hold", type=float, default=0.0, help="keep serving the view this many seconds after"
-    )
+    _live.add_pace_options(parser)
+    _live.add_hold_options(parser, "the run")
+    _live.add_port_options(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
 
@@ -44,31 +46,35 @@ def run(args) -> int:
         write_figures,
     )
 
+    _live.check_live_options(args)
+    out = _live.check_output_dir(args.out, "--out")
     scenario_name, controller_name = DEMOS[args.which]
     scenario = load_scenario(scenario_name)
     controller = make_controller(controller_name, controller_hints(scenario))
-    out = Path(args.out)
-    viewer = scenario_viewer(scenario, live=args.viewer)
-    viewer.start_recording(fps=30)
-    log = run_scenario(scenario, controller, args, viewer)
-    viewer.stop_recording()
-    log.save(out)
-    figures = write_figures(scenario, log, out)
-    replay = viewer.export_html(out / "replay.html")
-    summary = log.summary()
-    print(json.dumps(summary, indent=2))
-    verdict = "collided" if summary["collided"] else "tracked the whole path without a collision"
-    print(
-        f"{scenario.name}, {controller.name} preview: {verdict}; "
-        f"min S = {summary['min_S']:.4g}, max tracking error = "
-        f"{summary['max_tracking_error_m'] * 1e3:.3g} mm"
-    )
-    print(f"wrote {out}/summary.json, log.npz, {', '.join(f.name for f in figures)}, {replay.name}")
-    if args.viewer and args.hold > 0:
-        print(f"serving the view for {args.hold:g} s (Ctrl-C to stop)")
-        try:
-            time.sleep(args.hold)
-        except KeyboardInterrupt:
-            pass
-    viewer.close()
-    return 0
+    viewer = scenario_viewer(scenario, live=args.viewer, port=args.port, open_browser=args.open)
+    try:
+        if viewer.live and not args.fast:
+            viewer.pace(args.speed)
+        viewer.start_recording(fps=30)
+        with _live.stop_on_interrupt() as stop:
+            log = run_scenario(scenario, controller, args, viewer, stop=stop)
+        viewer.stop_recording(play_live=True)
+        log.save(out)
+        figures = write_figures(scenario, log, out)
+        replay = viewer.export_html(out / "replay.html")
+        summary = log.summary()
+        print(json.dumps(summary, indent=2))
+        if stop.is_set():
+            print(f"interrupted at t = {float(log.t[-1]):.3g} s; what was recorded is written")
+        verdict = "collided" if summary["collided"] else "tracked the path without a collision"
+        print(
+            f"{scenario.name}, {controller.name} preview: {verdict}; "
+            f"min S = {summary['min_S']:.4g}, max tracking error = "
+            f"{summary['max_tracking_error_m'] * 1e3:.3g} mm"
+        )
+        print(
+            f"wrote {out}/summary.json, log.npz, {', '.join(f.name for f in figures)}, {replay.name}"
+        )
+        return _live.hold(viewer, args, "the recorded run", "demo")
+    finally:
+        viewer.close()

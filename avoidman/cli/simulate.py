@@ -26,6 +26,11 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--export-html", metavar="FILE", default=None, help="record the run as one HTML replay"
     )
+    from . import _live
+
+    _live.add_pace_options(parser)
+    _live.add_hold_options(parser, "the run (with --viewer)")
+    _live.add_port_options(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
     parser.add_argument("--stop-on-collision", action="store_true")
@@ -56,7 +61,7 @@ def write_figures(scenario, log, out: Path) -> list[Path]:
     return figures
 
 
-def run_scenario(scenario, controller, args, viewer=None):
+def run_scenario(scenario, controller, args, viewer=None, stop=None):
     """``simulate`` on a loaded scenario with the command-line options both commands share."""
     from ..sim.loop import simulate
 
@@ -77,16 +82,16 @@ def run_scenario(scenario, controller, args, viewer=None):
         progress=not args.quiet,
         scenario_name=scenario.name,
         fov=scenario.fov,
+        stop=stop,
         **timing,
     )
 
 
-def scenario_viewer(scenario, live: bool):
+def scenario_viewer(scenario, live: bool, port: int | None = None, open_browser: bool = False):
     """A meshcat viewer with the scene and the whole path; headless (HTML only) when not live."""
     from ..viz.meshcat import Viewer
 
-    scale = 1.0 if scenario.robot.planar_lengths is not None else 3.0
-    viewer = Viewer(scenario.robot, live=live, ellipsoid_scale=scale, quiet=not live)
+    viewer = Viewer(scenario.robot, live=live, quiet=not live, port=port, open_browser=open_browser)
     viewer.show_scene(scenario.scene.at(0.0))
     points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
     if points.shape[-1] == 2:
@@ -97,25 +102,38 @@ def scenario_viewer(scenario, live: bool):
 
 def run(args) -> int:
     from ..scenario import load_scenario
+    from . import _live
 
+    _live.check_live_options(args)
+    _live.check_output_dir(args.out, "--out")
+    if args.export_html:
+        _live.check_output_file(args.export_html, "--export-html")
     scenario = load_scenario(args.scenario)
     controller = make_controller(args.controller, controller_hints(scenario))
     viewer = None
     if args.viewer or args.export_html:
-        viewer = scenario_viewer(scenario, live=args.viewer)
-        if args.export_html:
-            viewer.start_recording(fps=30)
-    log = run_scenario(scenario, controller, args, viewer)
-    out = log.save(args.out)
-    figures = write_figures(scenario, log, out)
-    if viewer is not None:
-        if args.export_html:
-            viewer.stop_recording()
-            print(f"wrote the replay {viewer.export_html(args.export_html)}")
-        viewer.close()
-    summary = log.summary()
-    print(json.dumps(summary, indent=2))
-    print(
-        f"wrote {out / 'summary.json'}, {out / 'log.npz'} and {', '.join(f.name for f in figures)}"
-    )
-    return 0
+        viewer = scenario_viewer(scenario, args.viewer, args.port, args.open)
+        if viewer.live and not args.fast:
+            viewer.pace(args.speed)
+        viewer.start_recording(fps=30)
+    try:
+        with _live.stop_on_interrupt() as stop:
+            log = run_scenario(scenario, controller, args, viewer, stop=stop)
+        out = log.save(args.out)
+        figures = write_figures(scenario, log, out)
+        if viewer is not None:
+            viewer.stop_recording(play_live=True)
+            if args.export_html:
+                print(f"wrote the replay {viewer.export_html(args.export_html)}")
+        summary = log.summary()
+        print(json.dumps(summary, indent=2))
+        if stop.is_set():
+            print(f"interrupted at t = {float(log.t[-1]):.3g} s; what was recorded is written")
+        print(
+            f"wrote {out / 'summary.json'}, {out / 'log.npz'} and "
+            f"{', '.join(f.name for f in figures)}"
+        )
+        return 0 if viewer is None else _live.hold(viewer, args, "the recorded run", "simulate")
+    finally:
+        if viewer is not None:
+            viewer.close()

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
-import time
-
 import numpy as np
+
+from . import _live
 
 
 def register(subparsers) -> None:
@@ -45,22 +44,16 @@ def register(subparsers) -> None:
         help="draw the stage after prioritised tasks on these links ('3 4' or '3,4')",
     )
     parser.add_argument(
-        "--scale", type=float, default=1.0, help="drawn length per unit singular value (default 1)"
-    )
-    parser.add_argument(
-        "--port", type=int, default=None, help="first web port to try (default 7000)"
+        "--scale",
+        type=float,
+        default=None,
+        help="drawn length per unit singular value (default: the robot's, a fifth of its reach)",
     )
     parser.add_argument(
         "--export-html", metavar="FILE", help="also write a self-contained HTML file"
     )
-    parser.add_argument(
-        "--hold",
-        type=float,
-        default=None,
-        metavar="SECONDS",
-        help="keep serving this long, then exit (default: until Ctrl-C)",
-    )
-    parser.add_argument("--open", action="store_true", help="open the URL in the default browser")
+    _live.add_hold_options(parser, "drawing")
+    _live.add_port_options(parser)
     parser.set_defaults(handler=run)
 
 
@@ -95,8 +88,9 @@ def run(args) -> int:
     from ..kinematics import load_robot
     from ..viz.meshcat import Viewer
 
-    if args.hold is not None and (not math.isfinite(args.hold) or args.hold < 0):
-        raise ValueError(f"--hold must be a number of seconds >= 0, got {args.hold}")
+    _live.check_live_options(args)
+    if args.export_html:
+        _live.check_output_file(args.export_html, "--export-html")
     robot = load_robot(args.robot)
     q = parse_q(args.q, robot.n, args.deg)
     analysis = stage_to_show(robot, q, args.order)
@@ -114,19 +108,6 @@ def run(args) -> int:
             print(f"wrote {viewer.export_html(args.export_html)}")
         if not viewer.live:
             return 0 if args.export_html else 1
-        _hold(args.hold)
-    except KeyboardInterrupt:
-        pass
+        return _live.hold(viewer, args, "the view", "view")
     finally:
         viewer.close()
-    return 0
-
-
-def _hold(seconds: float | None) -> None:
-    if seconds is None:
-        print("serving; press Ctrl-C to stop", flush=True)
-        while True:
-            time.sleep(3600)
-    deadline = time.monotonic() + seconds
-    while (remaining := deadline - time.monotonic()) > 0:
-        time.sleep(min(remaining, 0.5))

@@ -77,6 +77,7 @@ def simulate(
     scenario_name: str = "custom",
     window_factory=PreviewWindow,
     fov=None,
+    stop=None,
 ) -> SimulationLog:
     """Run a controller along an EE path at a fixed control period (docs/theory.md §6).
 
@@ -124,6 +125,8 @@ def simulate(
         progress: show a progress bar.
         window_factory: builds the camera window (tests swap in a stricter one).
         fov: the camera's field of view (:mod:`avoidman.sim.fov`); ``None`` sees everything.
+        stop: an object with ``is_set()`` (a ``threading.Event``, set on Ctrl-C by the
+            command line): once set, the run ends after the current period, logged so far.
 
     Returns:
         The :class:`~avoidman.sim.log.SimulationLog`.
@@ -204,7 +207,7 @@ def simulate(
         if viewer is not None:
             _show(viewer, q, t, command, window)
         q = q_next
-        if hits and stop_on_collision:
+        if (hits and stop_on_collision) or (stop is not None and stop.is_set()):
             break
     bar.close()
     arrays = {name: np.asarray(values) for name, values in record.items()}

@@ -100,6 +100,13 @@ class Connection:
         if self.sender is not None:
             self.sender.stop(wait=False)
 
+    def end(self, reason: str) -> None:
+        """Go local-only for good without a warning (the caller reports it)."""
+        self._lose(reason, unreported=False)
+        self._unreported = False
+        if self.sender is not None:
+            self.sender.stop(wait=False)
+
     def lost(self, reason: str) -> None:
         """Go local-only for good; the warning waits for :meth:`report` (sender thread)."""
         self._lose(reason, unreported=True)
@@ -269,9 +276,11 @@ class Sender:
     The thread takes the whole table at once and sends it pipelined (up to :attr:`WINDOW`
     requests in flight on a DEALER socket, which meshcat's REP server answers in order), so a
     frame costs one network round trip rather than one per node; a server this module started
-    takes many commands per request (``BATCH``), so a frame is one request. A reply missing for
-    ``timeout`` seconds, a ZeroMQ error or an exited server process of ours loses the
-    connection (:meth:`Connection.lost`); the thread then ends and drops what is waiting.
+    takes many commands per request (``BATCH``), so a frame is one request. A reply from
+    someone else's server missing for ``timeout`` seconds, a ZeroMQ error or an exited server
+    process of ours loses the connection (:meth:`Connection.lost`); the thread then ends and
+    drops what is waiting. A server of ours that is slow to answer (busy sending a browser the
+    scene on a loaded machine) is waited for as long as its process lives.
 
     It is a daemon thread; :meth:`stop` ends it (the viewer's close, its finalizer and
     interpreter exit call it).
@@ -410,7 +419,9 @@ class Sender:
                     if proc is not None and proc.poll() is not None:
                         conn.lost(f"the meshcat server exited (code {proc.returncode})")
                         return False
-                    if time.monotonic() > deadline:
+                    # a server of ours is lost when its process exits; a busy one (a browser
+                    # loading the scene on a loaded machine) is waited for, frames merging
+                    if proc is None and time.monotonic() > deadline:
                         conn.lost(
                             f"lost the meshcat server at {conn.zmq_url} "
                             f"(no answer within {conn.timeout:g} s)"

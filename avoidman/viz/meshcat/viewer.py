@@ -191,16 +191,22 @@ class Viewer:
         """
         if seconds is not None:
             seconds = check_nonnegative(seconds, "seconds")
-        if not self.flush(self._conn.timeout):
-            raise ViewerError(f"the meshcat view is not live ({self._conn.failure or 'headless'})")
+        self._check_serving()
+        self.flush(self._conn.timeout)
         deadline = None if seconds is None else time.monotonic() + seconds
         while deadline is None or time.monotonic() < deadline:
             step = 0.2 if deadline is None else min(0.2, max(deadline - time.monotonic(), 0.0))
             time.sleep(step)
-            if not self._conn.check_server():
-                raise ViewerError(
-                    f"the meshcat server stopped while serving the view ({self._conn.failure})"
-                )
+            self._check_serving()
+
+    def _check_serving(self) -> None:
+        proc = self._server
+        if proc is not None and proc.poll() is not None:
+            reason = f"the meshcat server exited (code {proc.returncode})"
+            self._conn.end(reason)  # said by the error, not by a warning too
+            raise ViewerError(f"{reason} while serving the view")
+        if not self._conn.live:
+            raise ViewerError(f"the meshcat view is not live ({self._conn.failure or 'headless'})")
 
     def close(self) -> None:
         """Stop the sender thread and the server this viewer started; headless afterwards.
