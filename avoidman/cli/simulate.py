@@ -92,7 +92,7 @@ def scenario_viewer(scenario, live: bool, port: int | None = None, open_browser:
     from ..viz.meshcat import Viewer
 
     viewer = Viewer(scenario.robot, live=live, quiet=not live, port=port, open_browser=open_browser)
-    viewer.show_scene(scenario.scene.at(0.0))
+    viewer.show_world(scenario.scene, 0.0)  # moving objects posed again every frame
     points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
     if points.shape[-1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])

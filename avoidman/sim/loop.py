@@ -205,7 +205,7 @@ def simulate(
         ):
             record[name].append(value)
         if viewer is not None:
-            _show(viewer, q, t, command, window)
+            _show(viewer, q, t, command, window, scene)
         q = q_next
         if (hits and stop_on_collision) or (stop is not None and stop.is_set()):
             break
@@ -281,14 +281,17 @@ def _bounded(qdot: np.ndarray, low: np.ndarray, high: np.ndarray) -> LimitedRate
     return LimitedRate(clipped, np.zeros_like(clipped), clamped)
 
 
-def _show(viewer, q, t, command, window) -> None:
-    """One frame for the viewer (rate-limited on its side; a viewer never stops a run)."""
+def _show(viewer, q, t, command, window, scene=None) -> None:
+    """One frame for the viewer (rate-limited on its side; a viewer never stops a run): the
+    world at its true time-t poses with what the camera sees, when the viewer draws worlds."""
     points = None
     if window.horizon > 0:
         points = window.visible_path()
         if points.shape[-1] == 2:
             points = np.column_stack([points, np.zeros(len(points))])
     try:
+        if scene is not None and hasattr(viewer, "show_world"):
+            viewer.show_world(scene, t, window)
         viewer.display(q, t=t, ghosts=command.future_shapes, window=points)
     except Exception as error:  # the viewer warns and goes headless by itself; belt and braces
         warnings.warn(f"viewer failed ({error}); going on without it", stacklevel=3)

@@ -110,6 +110,13 @@ class PreviewWindow:
         """Points of the path inside the window, (samples, m), for drawing."""
         return self.position(np.linspace(self.t, self.t + self.horizon, samples))
 
+    def field_of_view(self) -> tuple[np.ndarray, float] | None:
+        """The field of view at t for drawing: the vertices (k, 3) of the visible path it
+        surrounds (one point for a fixed sensor region) and its radius; ``None`` without one."""
+        if self.fov is None:
+            return None
+        return self.fov.path_points(self._path, self.t, self.horizon), self.fov.radius
+
     def predict(self, t_star: float) -> Scene | None:
         """The visible objects extrapolated to t* at constant twist (class docstring).
 

@@ -22,6 +22,8 @@ _SOURCES = {
     "DEFAULT_BUDGET": "recording",
     "Recording": "recording",
     "COLOR_COMPLETE": "style",
+    "COLOR_FOV": "style",
+    "COLOR_SEEN": "style",
     "COLOR_GHOST": "style",
     "COLOR_MANIPULABILITY": "style",
     "COLOR_OBJECT": "style",
@@ -31,6 +33,7 @@ _SOURCES = {
     "LEGEND": "style",
     "ViewerWarning": "transport",
     "Viewer": "viewer",
+    "WorldView": "world",
 }
 
 
@@ -44,11 +47,13 @@ def __getattr__(name: str):
 
 __all__ = [
     "COLOR_COMPLETE",
+    "COLOR_FOV",
     "COLOR_GHOST",
     "COLOR_MANIPULABILITY",
     "COLOR_OBJECT",
     "COLOR_PARTIAL",
     "COLOR_PATH",
+    "COLOR_SEEN",
     "COLOR_WINDOW",
     "DEFAULT_BUDGET",
     "LEGEND",
@@ -57,4 +62,5 @@ __all__ = [
     "Recording",
     "Viewer",
     "ViewerWarning",
+    "WorldView",
 ]

@@ -18,6 +18,10 @@ COLOR_WINDOW = 0xE41A1C
 """Red tube: the part of the path inside the camera window."""
 COLOR_GHOST = 0x7F7F7F
 """Translucent grey: ghost arms (the GA's future optimal shapes)."""
+COLOR_FOV = 0x1F77B4
+"""Blue, translucent: the camera's field of view (the tube around the visible path)."""
+COLOR_SEEN = 0xFFB000
+"""Amber, translucent halo: an object the controller's camera sees at that time."""
 COLOR_STICKS = 0x999999
 """Grey: the links of a robot without geometry, drawn as sticks."""
 
@@ -32,6 +36,8 @@ LEGEND = {
     "desired end-effector path": COLOR_PATH,
     "path inside the camera window": COLOR_WINDOW,
     "ghost arms: future optimal shapes": COLOR_GHOST,
+    "camera's field of view (moving worlds)": COLOR_FOV,
+    "halo: an object the camera sees now": COLOR_SEEN,
 }
 """What each colour means (the README legend)."""
 

@@ -132,6 +132,7 @@ class Viewer:
         self.frames_dropped = 0
 
         self._overlays = Overlays(self._vis, robot, self.reach)
+        self._world = None
         self.set_background()
         # aim the camera before any geometry, so that a browser loading a heavy scene gets the
         # camera first; the first display() aims it again at the shape it shows
@@ -442,6 +443,26 @@ class Viewer:
             TypeError: an object of no drawable kind.
         """
         self._scene_points["scene"] = draw_scene(self._vis, scene, 2.0 * self.thickness, self.reach)
+
+    def show_world(self, scene, t: float = 0.0, window=None) -> None:
+        """Stage a (possibly moving) world at time t, drawn with the next frame.
+
+        The first call for a scene draws what stands still and sets up the rest
+        (:class:`~avoidman.viz.meshcat.world.WorldView`); every call poses the moving objects at
+        their true time-t poses, highlights what ``window`` (the controller's camera window at
+        t) sees, and draws its field of view translucent.
+
+        Args:
+            scene: a :class:`~avoidman.scene.Scene` or :class:`~avoidman.scene.DynamicScene`.
+            t: the time (s).
+            window: a :class:`~avoidman.sim.PreviewWindow` at t, or None (no field of view, no
+                highlight).
+        """
+        from .world import WorldView
+
+        if self._world is None or self._world.scene is not scene:
+            self._world = WorldView(self, scene)
+        self._world.update(float(t), window)
 
     def show_path(self, points) -> None:
         """Draw the desired end-effector path, points (k, 3) or planar (k, 2), as a line."""
