@@ -1,7 +1,8 @@
 """Closed loop: multiple-preview control periods inside running simulations, whole experiments.
 
-A control period is timed inside ``simulate`` as ``controller.command(t, q, window)`` (three GA
-generations, one per future time, and the preview law) plus the tracking law's integration
+A control period is timed inside ``simulate`` as the camera window's construction (what the
+camera sees of the world), ``controller.command(t, q, window)`` (three GA generations, one per
+future time, and the preview law) plus the tracking law's integration
 over the period (``avoidman.sim.loop._integrate``: two midpoint steps, each J_n⁺ and L_n at two
 points, saturation). The simulator's own per-period bookkeeping (the logged indices, the
 collision check) is not part of the period; it is in the whole-experiment time.
@@ -19,10 +20,12 @@ from ..control import Controller, MultiplePreview
 from ..scenario import load_scenario
 from ..sim import loop as sim_loop
 from ..sim.loop import simulate
+from ..sim.window import PreviewWindow
 from .baselines import LoopGA
 from .core import Record, Settings, Timing
 
 SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
+MOVING = "planar_moving"
 BUDGETS = {"planar": 2e-3, "PA10": 10e-3}
 
 
@@ -87,15 +90,24 @@ def _timed_integration(times: list[float]):
 
 
 def timed_run(scenario, controller: Controller, duration: float, q0=None):
-    """One ``simulate`` run.
+    """One ``simulate`` run, with the scenario's camera (``scenario.fov``).
 
     Returns:
         ``(log, wall, periods, parts)``: the log, the run's wall seconds, seconds per period
-        (command + law) and a dict of the parts per period (``"command"``, and ``"law"`` when
-        the loop's integration could be timed).
+        (camera window + command + law) and a dict of the parts per period (``"window"``: the
+        camera's view of the world, ``"command"``, and ``"law"`` when the loop's integration
+        could be timed).
     """
     timed = TimedController(controller)
     law: list[float] = []
+    windows: list[float] = []
+
+    def window(*args, **kwargs):
+        start = time.perf_counter()
+        made = PreviewWindow(*args, **kwargs)
+        windows.append(time.perf_counter() - start)
+        return made
+
     with _timed_integration(law) as with_law:
         start = time.perf_counter()
         log = simulate(
@@ -108,12 +120,46 @@ def timed_run(scenario, controller: Controller, duration: float, q0=None):
             q0=q0,
             progress=False,
             scenario_name=scenario.name,
+            window_factory=window,
+            fov=getattr(scenario, "fov", None),
         )
         wall = time.perf_counter() - start
-    parts = {"command": np.asarray(timed.times)}
+    steps = len(timed.times)
+    parts = {"window": np.asarray(windows[-steps:]), "command": np.asarray(timed.times)}
     if with_law:
-        parts["law"] = np.asarray(law[: parts["command"].size])
+        parts["law"] = np.asarray(law[:steps])
     return log, wall, sum(parts.values()), parts
+
+
+def moving_world_record(settings: Settings, static: np.ndarray, log=print) -> Record:
+    """The multiple-preview period on ``planar_moving`` (a disc that moves, a 40 cm camera),
+    beside the periods on ``planar_steps`` timed in the same run (``static``)."""
+    scenario = load_scenario(MOVING)
+    duration = settings.experiment_duration.get("planar_steps", scenario.duration)
+    periods = []
+    for _ in range(settings.experiment_repeats):
+        controller = make_controller("multiple", controller_hints(scenario))
+        run_log, _, period, _ = timed_run(scenario, controller, duration)
+        periods.append(period)
+    seen = int(run_log.visible_objects.max())
+    log(f"  experiment {MOVING}: {run_log.steps} periods, up to {seen} objects seen")
+    record = Record(
+        "moving-world multiple-preview period planar_moving (per period)",
+        Timing(np.concatenate(periods)),
+        {"the same on planar_steps (static, seen whole)": Timing(static)},
+        notes=[
+            f"camera window (its field of view: which objects it sees and their velocities) + "
+            f"command (three GA generations, each scored on the camera's prediction of the world "
+            f"at its future time) + tracking law, on {MOVING} ({run_log.steps} periods × "
+            f"{settings.experiment_repeats} runs), beside planar_steps timed in the same run"
+        ],
+    )
+    record.ratio_target(
+        "the same on planar_steps (static, seen whole)",
+        1.0 / 1.3,
+        "planar_steps period / planar_moving period (moving period ≤ 1.3× static)",
+    )
+    return record
 
 
 def _baseline_controller(controller: MultiplePreview) -> LoopGAMultiplePreview:
@@ -166,6 +212,8 @@ def run(settings: Settings, log=print) -> list[Record]:
         )
         record.budget_target(BUDGETS[label], f"multiple-preview period {label}")
         periods_records.append(record)
+        if name == "planar_steps":
+            periods_records.append(moving_world_record(settings, np.concatenate(periods), log))
         full = duration >= scenario.duration
         span = (
             f"{scenario.duration:g} s"
