@@ -670,11 +670,12 @@ def test_planar_popup_is_the_world_of_planar_steps_in_five_blocks(steps):
     np.testing.assert_allclose(mine[outside], theirs[outside], atol=1e-12)
 
 
-def test_planar_moving_aims_its_disc_at_the_static_optimum_link_4_at_42_s(steps):
+def test_planar_moving_aims_its_box_at_the_static_optimum_link_4_at_42_s(steps):
     moving = load_scenario("planar_moving")
     assert moving.scene.moving and [o.name for o in moving.scene.at(10.0).objects] == ["overhang"]
-    disc = moving.scene.at(42.0).objects[1]
-    np.testing.assert_allclose(disc.vertices.mean(axis=0), [1.472, 0.985], atol=1e-5)
+    box = moving.scene.at(42.0).objects[1]
+    assert box.area == pytest.approx(0.04)  # 20 cm square
+    np.testing.assert_allclose(box.vertices.mean(axis=0), [1.472, 0.985], atol=1e-5)
     (_, twist) = moving.scene.velocity_at(40.0)
     assert np.linalg.norm(twist.linear) == pytest.approx(0.075, rel=1e-5)  # file rounding
     np.testing.assert_array_equal(moving.path.points, steps.path.points)

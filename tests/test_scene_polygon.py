@@ -177,3 +177,19 @@ def test_bad_points_are_rejected():
 def test_repr_names_the_polygon():
     text = repr(Polygon(L_SHAPE, name="table"))
     assert text.startswith("Polygon(") and "'table'" in text and "k=6" in text
+
+
+def test_the_all_edges_pass_for_few_points_equals_the_edge_by_edge_loop(monkeypatch):
+    import avoidman.scene.polygon as module
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        angles = (np.arange(9) + rng.uniform(-0.4, 0.4, 9)) * 2 * np.pi / 9
+        radii = rng.uniform(0.4, 1.0, 9)
+        poly = Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+        points = rng.uniform(-1.5, 1.5, (300, 2))
+        few = poly.signed_distance(points)  # 300 x 9 pairs: one pass
+        monkeypatch.setattr(module, "_FEW", 0)
+        loop = poly.signed_distance(points)
+        monkeypatch.setattr(module, "_FEW", 4096)
+        np.testing.assert_array_equal(few, loop)

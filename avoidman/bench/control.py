@@ -131,33 +131,38 @@ def timed_run(scenario, controller: Controller, duration: float, q0=None):
     return log, wall, sum(parts.values()), parts
 
 
-def moving_world_record(settings: Settings, static: np.ndarray, log=print) -> Record:
-    """The multiple-preview period on ``planar_moving`` (a disc that moves, a 40 cm camera),
-    beside the periods on ``planar_steps`` timed in the same run (``static``)."""
-    scenario = load_scenario(MOVING)
-    duration = settings.experiment_duration.get("planar_steps", scenario.duration)
-    periods = []
+def moving_world_record(settings: Settings, log=print) -> Record:
+    """The multiple-preview period on ``planar_moving`` (a box that moves, a 40 cm camera)
+    beside the same period on ``planar_steps``, the runs alternating (static, moving, static,
+    ...) so that the machine's load weighs on both alike. The whole 50 s run in every setting but
+    ``tiny``: the box exists from 32 s on."""
+    moving, static = load_scenario(MOVING), load_scenario(SCENARIOS["planar"])
+    duration = settings.experiment_duration.get(MOVING, moving.duration)
+    periods: dict[str, list[np.ndarray]] = {MOVING: [], static.name: []}
     for _ in range(settings.experiment_repeats):
-        controller = make_controller("multiple", controller_hints(scenario))
-        run_log, _, period, _ = timed_run(scenario, controller, duration)
-        periods.append(period)
-    seen = int(run_log.visible_objects.max())
-    log(f"  experiment {MOVING}: {run_log.steps} periods, up to {seen} objects seen")
+        for scenario in (static, moving):
+            controller = make_controller("multiple", controller_hints(scenario))
+            run_log, _, period, _ = timed_run(scenario, controller, duration)
+            periods[scenario.name].append(period)
+    log(
+        f"  experiment {MOVING}: {run_log.steps} periods, up to "
+        f"{int(run_log.visible_objects.max())} objects seen"
+    )
+    baseline = f"the same on {static.name} (static, seen whole), runs alternating"
     record = Record(
-        "moving-world multiple-preview period planar_moving (per period)",
-        Timing(np.concatenate(periods)),
-        {"the same on planar_steps (static, seen whole)": Timing(static)},
+        f"moving-world multiple-preview period {MOVING} (per period)",
+        Timing(np.concatenate(periods[MOVING])),
+        {baseline: Timing(np.concatenate(periods[static.name]))},
         notes=[
-            f"camera window (its field of view: which objects it sees and their velocities) + "
-            f"command (three GA generations, each scored on the camera's prediction of the world "
-            f"at its future time) + tracking law, on {MOVING} ({run_log.steps} periods × "
-            f"{settings.experiment_repeats} runs), beside planar_steps timed in the same run"
+            "camera window (its field of view: which objects it sees, their velocities) + "
+            "command (three GA generations, each scored on the camera's prediction of the world "
+            f"at its future time) + tracking law, over {duration:g} s of {MOVING} "
+            f"({run_log.steps} periods × {settings.experiment_repeats} runs), each run "
+            f"alternating with one on {static.name}"
         ],
     )
     record.ratio_target(
-        "the same on planar_steps (static, seen whole)",
-        1.0 / 1.3,
-        "planar_steps period / planar_moving period (moving period ≤ 1.3× static)",
+        baseline, 1.0 / 1.3, f"{static.name} period / {MOVING} period (moving ≤ 1.3× static)"
     )
     return record
 
@@ -213,7 +218,7 @@ def run(settings: Settings, log=print) -> list[Record]:
         record.budget_target(BUDGETS[label], f"multiple-preview period {label}")
         periods_records.append(record)
         if name == "planar_steps":
-            periods_records.append(moving_world_record(settings, np.concatenate(periods), log))
+            periods_records.append(moving_world_record(settings, log))
         full = duration >= scenario.duration
         span = (
             f"{scenario.duration:g} s"

@@ -96,7 +96,7 @@ class Settings:
             ga_warmup=2,
             ga_generations=3,
             ga_loop_generations=1,
-            experiment_duration={"planar_steps": 0.2, "pa10_corner": 0.1},
+            experiment_duration={"planar_steps": 0.2, "pa10_corner": 0.1, "planar_moving": 0.2},
             experiment_repeats=1,
             baseline_period_duration=0.1,
         )

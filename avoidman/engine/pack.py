@@ -70,6 +70,7 @@ def unit_ball_volumes(m: int) -> np.ndarray:
 
 _chains: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _scenes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_objects: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def packed_chain(robot) -> PackedChain:
@@ -94,6 +95,42 @@ def packed_chain(robot) -> PackedChain:
     return packed
 
 
+def _packed_object(obj) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(kind, bounds (2, 3), data) of one object, cached per object (a moving world builds a new
+    scene every period from mostly the same objects); ``None`` for a mesh."""
+    if obj in _objects:
+        return _objects[obj]
+    from ..scene import Box, Polygon, Sphere
+
+    packed = None
+    if isinstance(obj, Polygon):
+        v = np.asarray(obj.vertices, dtype=float)
+        e = np.roll(v, -1, axis=0) - v
+        inverse = 1.0 / np.einsum("ij,ij->i", e, e)
+        edges = np.column_stack(
+            [
+                v[:, 0],
+                v[:, 1],
+                e[:, 0],
+                e[:, 1],
+                e[:, 0] * inverse,
+                e[:, 1] * inverse,
+                np.roll(v[:, 1], -1),
+            ]
+        )
+        (lo_x, lo_y), (hi_x, hi_y) = obj.bounds
+        bounds = np.array([[lo_x, lo_y, -np.inf], [hi_x, hi_y, np.inf]])
+        packed = (POLYGON, bounds, edges.reshape(-1))
+    elif isinstance(obj, Box):
+        data = np.concatenate([obj.center, obj.rotation.reshape(-1), obj.size / 2.0])
+        packed = (BOX, np.asarray(obj.bounds, dtype=float), data)
+    elif isinstance(obj, Sphere):
+        data = np.concatenate([obj.center, [obj.radius]])
+        packed = (SPHERE, np.asarray(obj.bounds, dtype=float), data)
+    _objects[obj] = packed  # a mesh: coal's distances and winding numbers stay in numpy
+    return packed
+
+
 def packed_scene(scene) -> PackedScene | None:
     """The scene's :class:`PackedScene`, or ``None`` when it holds a mesh or no object at all
     (a camera's view of nothing, a world at a time when nothing is present): numpy computes
@@ -102,48 +139,16 @@ def packed_scene(scene) -> PackedScene | None:
         return None
     if scene in _scenes:
         return _scenes[scene]
-    from ..scene import Box, Polygon, Sphere
-
-    kinds, bounds, parts = [], [], []
+    parts = [_packed_object(obj) for obj in scene.objects]
     packed = None
-    for obj in scene.objects:
-        if isinstance(obj, Polygon):
-            v = np.asarray(obj.vertices, dtype=float)
-            e = np.roll(v, -1, axis=0) - v
-            inverse = 1.0 / np.einsum("ij,ij->i", e, e)
-            edges = np.column_stack(
-                [
-                    v[:, 0],
-                    v[:, 1],
-                    e[:, 0],
-                    e[:, 1],
-                    e[:, 0] * inverse,
-                    e[:, 1] * inverse,
-                    np.roll(v[:, 1], -1),
-                ]
-            )
-            (lo_x, lo_y), (hi_x, hi_y) = obj.bounds
-            kinds.append(POLYGON)
-            bounds.append([[lo_x, lo_y, -np.inf], [hi_x, hi_y, np.inf]])
-            parts.append(edges.reshape(-1))
-        elif isinstance(obj, Box):
-            kinds.append(BOX)
-            bounds.append(np.asarray(obj.bounds, dtype=float))
-            parts.append(np.concatenate([obj.center, obj.rotation.reshape(-1), obj.size / 2.0]))
-        elif isinstance(obj, Sphere):
-            kinds.append(SPHERE)
-            bounds.append(np.asarray(obj.bounds, dtype=float))
-            parts.append(np.concatenate([obj.center, [obj.radius]]))
-        else:  # a mesh: coal's distances and winding numbers stay in numpy
-            break
-    else:
+    if all(part is not None for part in parts):
         shells = scene.shells
         reach = shells.outer_radius
         packed = PackedScene(
-            kinds=np.array(kinds, dtype=np.int64),
-            bounds=np.ascontiguousarray(bounds, dtype=float).reshape(-1, 2, 3),
-            starts=np.concatenate([[0], np.cumsum([p.size for p in parts])]).astype(np.int64),
-            data=np.concatenate(parts).astype(float),
+            kinds=np.array([kind for kind, _, _ in parts], dtype=np.int64),
+            bounds=np.ascontiguousarray([b for _, b, _ in parts], dtype=float).reshape(-1, 2, 3),
+            starts=np.concatenate([[0], np.cumsum([d.size for _, _, d in parts])]).astype(np.int64),
+            data=np.concatenate([d for _, _, d in parts]).astype(float),
             t=np.linspace(0.0, 1.0, scene.points_per_link),
             boundaries=np.array(shells.boundaries, dtype=float),
             table=np.append(np.asarray(shells.values, dtype=float), 0.0),

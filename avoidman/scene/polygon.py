@@ -10,6 +10,8 @@ from avoidman.scene._validate import as_points
 
 # Points are processed in blocks of this many, so that the per-edge temporaries stay in cache.
 _BLOCK = 16384
+# Up to this many (point, edge) pairs are evaluated in one numpy pass instead of edge by edge.
+_FEW = 4096
 
 
 class Polygon:
@@ -100,6 +102,9 @@ class Polygon:
         self._ey = e[:, 1].tolist()
         self._fx = (e[:, 0] * inv_len2).tolist()
         self._fy = (e[:, 1] * inv_len2).tolist()
+        # the same per-edge scalars as arrays, for few points (all edges in one numpy pass)
+        rows = (self._ax, self._ay, self._by, self._ex, self._ey, self._fx, self._fy)
+        self._edge_rows = tuple(np.array(c) for c in rows)
 
     def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Polygon:
         """The polygon under the rigid map x -> R x + b (R about z, trusted): no re-validation,
@@ -179,8 +184,20 @@ class Polygon:
 
     def _squared_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Squared distance of points (x, y) to the boundary: min over edges, clamped projection."""
-        out = np.empty_like(x)
         n = len(x)
+        if n * len(self._ax) <= _FEW:  # every (point, edge) pair at once, the same arithmetic
+            ax, ay, _, ex, ey, fx, fy = self._edge_rows
+            dx, dy = x[:, None] - ax, y[:, None] - ay
+            t = dx * fx
+            t += dy * fy
+            np.clip(t, 0.0, 1.0, out=t)
+            dx -= t * ex
+            dy -= t * ey
+            dx *= dx
+            dy *= dy
+            dx += dy
+            return dx.min(axis=1) if n else np.empty(0)
+        out = np.empty_like(x)
         size = min(_BLOCK, n)
         dx, dy, t, u = (np.empty(size) for _ in range(4))
         for s in range(0, n, _BLOCK):
@@ -211,6 +228,13 @@ class Polygon:
 
     def _winding(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Winding number of the boundary around points (x, y) (Sunday's edge-crossing rule)."""
+        if len(x) * len(self._ax) <= _FEW:  # every (point, edge) pair at once
+            ax, ay, by, ex, ey, _, _ = self._edge_rows
+            ys, xs = y[:, None], x[:, None]
+            left = ex * (ys - ay) - ey * (xs - ax)
+            up = (ay <= ys) & (ys < by) & (left > 0.0) & (ay <= by)
+            down = (by <= ys) & (ys < ay) & (left < 0.0) & (ay > by)
+            return up.sum(axis=1, dtype=np.int64) - down.sum(axis=1, dtype=np.int64)
         w = np.zeros(len(x), dtype=np.int64)
         for s in range(0, len(x), _BLOCK):
             xs, ys, ws = x[s : s + _BLOCK], y[s : s + _BLOCK], w[s : s + _BLOCK]
