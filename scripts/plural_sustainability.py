@@ -83,7 +83,7 @@ def configurations(robot, count: int, seed: int, singular: float) -> np.ndarray:
     """Uniform configurations; for planar arms a fraction ``singular`` of them with one or two
     of joints 2 … n set to 0 or π (a stretched or folded pair of links: where the assumptions
     fail), so that the conditions are tested where they do not hold as well."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng([seed, robot.n])
     if robot.planar_lengths is None:
         return robot.random_configurations(count, seed)
     q = rng.uniform(-np.pi, np.pi, (count, robot.n))
@@ -371,16 +371,21 @@ def figure_rates(rows: list[dict], path: Path) -> None:
     )
     ax.set_xticks(x, [r["arm"] for r in rows])
     ax.set_ylabel("% of (configuration, order, stage, link) cases")
+    ax.set_title(
+        "(C) never holds on the PA10 and the Panda: the tip of link 1 lies on the base axis",
+        fontsize=9,
+    )
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="y")
     save_figure(figure, path)
 
 
 def figure_counterexample(tallies, path: Path) -> None:
-    """The first (A) counterexample of a planar arm, drawn with every stage's ellipsoids."""
+    """The first (A) counterexample of a planar arm at a shape where (C) holds, drawn with every
+    stage's ellipsoids."""
     for tally in tallies:
         example = tally.examples.get("A")
-        if example is None or not tally.arm.startswith("planar"):
+        if example is None or not tally.arm.startswith("planar") or not example["generic"]:
             continue
         robot = load_arm(tally.arm, SEED_FOR_FIGURE[0])
         q = np.array(example["q"])
@@ -397,8 +402,9 @@ def figure_counterexample(tallies, path: Path) -> None:
                 f"stage {len(stage.done) + 1}, ranks {''.join(map(str, stage.rank))}", fontsize=8
             )
         figure.suptitle(
-            f"{tally.arm}: after tasks on {example['after']}, link {example['link']} has rank "
-            f"{example['actual']} < {example['predicted']} predicted by (A)",
+            f"{tally.arm}: after tasks on links {', '.join(map(str, example['after']))}, link "
+            f"{example['link']} has rank {example['actual']} < {example['predicted']} predicted "
+            "by (A)",
             fontsize=9,
         )
         save_figure(figure, path)

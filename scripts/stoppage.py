@@ -166,6 +166,8 @@ def compare(case: str, controller, rows) -> dict:
     order = [row["link"] for row in rows]
     times = ", ".join(f"{row['time_s']:.1f}" for row in rows) or "-"
     report = controller.report()
+    when = report["no_redundancy_left_at_s"]
+    exhausted = "-" if when is None else f"{when:.2f}"
     final = report["final_ranks"]
     out = {
         "order": {
@@ -178,7 +180,7 @@ def compare(case: str, controller, rows) -> dict:
         out["no_ability_left"] = {
             "published": "no avoidance ability remains after the stops",
             "here": f"redundancy left {report['final_redundancy']}, no redundancy left from "
-            f"{report['no_redundancy_left_at_s']} s; final ranks {final}",
+            f"{exhausted} s; final ranks {final}",
             "agrees": report["final_redundancy"] == 0 and not any(final),
         }
     else:
