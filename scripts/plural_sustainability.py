@@ -1,7 +1,7 @@
 """The sustainability of plural avoidance spaces, studied numerically (docs/plural_sustainability.md).
 
     python scripts/plural_sustainability.py [--orders R] [--configs B] [--seed S] [--out DIR]
-        [--json FILE] [--arms planar4 ... planar9 pa10 panda]
+        [--json FILE] [--singular F] [--arms planar4 ... planar9 pa10 panda]
 
 The first-stage theorem (docs/theory.md §3) predicts the rank of every first avoidance matrix
 ¹M_i = J_i L_n under the part-/all-non-singular assumptions; the thesis leaves open what
