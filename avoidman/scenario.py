@@ -750,7 +750,7 @@ class _Reader:
         try:
             return Mesh(self.length(vertices), triangles, name=name)
         except ValueError as exc:
-            which = "vertices" if str(exc).startswith("vertices") else "triangles"
+            which = "vertices" if getattr(exc, "name", None) == "vertices" else "triangles"
             raise self.error(f"{key}.{which}", str(exc)) from exc
 
     def path(self, value, robot: Robot) -> EEPath:

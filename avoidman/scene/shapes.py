@@ -294,26 +294,35 @@ class Mesh(_Shape3D):
         self._name = _check_name(name)
         v = finite_array(vertices, "vertices")
         if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 4:
-            raise InputError(f"vertices must have shape (v, 3) with v >= 4, got {v.shape}")
+            raise InputError(
+                f"vertices must have shape (v, 3) with v >= 4, got {v.shape}", name="vertices"
+            )
         tri = np.asarray(triangles)
         if tri.ndim != 2 or tri.shape[1] != 3 or tri.shape[0] < 4:
-            raise InputError(f"triangles must have shape (t, 3) with t >= 4, got {tri.shape}")
+            raise InputError(
+                f"triangles must have shape (t, 3) with t >= 4, got {tri.shape}", name="triangles"
+            )
         if not np.issubdtype(tri.dtype, np.integer):
-            raise InputError(f"triangles must hold integer vertex indices, got dtype {tri.dtype}")
+            raise InputError(
+                f"triangles must hold integer vertex indices, got dtype {tri.dtype}",
+                name="triangles",
+            )
         tri = tri.astype(np.int64)
         bad = (tri < 0) | (tri >= len(v))
         if np.any(bad):
             row = int(np.argwhere(bad)[0][0])
             raise InputError(
                 f"triangles must index vertices 0..{len(v) - 1}, got triangle {row} = "
-                f"{tri[row].tolist()}"
+                f"{tri[row].tolist()}",
+                name="triangles",
             )
         repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
         if np.any(repeated):
             row = int(np.flatnonzero(repeated)[0])
             raise InputError(
                 f"triangle {row} = {tri[row].tolist()} repeats a vertex; triangles must have "
-                "three distinct vertices"
+                "three distinct vertices",
+                name="triangles",
             )
         _check_closed(tri, len(v))
         volume = (
@@ -322,7 +331,9 @@ class Mesh(_Shape3D):
         )
         scale = float(np.max(np.ptp(v, axis=0)))
         if abs(volume) <= 1e-12 * scale**3:
-            raise InputError(f"mesh {name!r} encloses zero volume (volume {volume!r})")
+            raise InputError(
+                f"mesh {name!r} encloses zero volume (volume {volume!r})", name="triangles"
+            )
         if volume < 0.0:
             tri = tri[:, ::-1].copy()
             volume = -volume
@@ -472,7 +483,8 @@ def _check_closed(tri: np.ndarray, nv: int) -> None:
         raise InputError(
             f"mesh edge ({k // nv}, {k % nv}) is traversed in the same direction by "
             f"{int(counts[counts > 1][0])} triangles; the mesh must be consistently oriented "
-            "and manifold (each edge shared by exactly two triangles)"
+            "and manifold (each edge shared by exactly two triangles)",
+            name="triangles",
         )
     reverse = end * nv + start
     missing = ~np.isin(reverse, uniq)
@@ -481,5 +493,6 @@ def _check_closed(tri: np.ndarray, nv: int) -> None:
         raise InputError(
             f"mesh edge ({int(start[i])}, {int(end[i])}) of triangle {i // 3} has no opposite "
             "triangle; the mesh must be closed (each edge shared by exactly two triangles, "
-            "traversing it in opposite directions)"
+            "traversing it in opposite directions)",
+            name="triangles",
         )
