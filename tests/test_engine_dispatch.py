@@ -340,3 +340,18 @@ def test_ga_generations_agree_on_both_engines(scenario_name):
     for a, b in zip(fit_ref, fit_new, strict=True):
         np.testing.assert_allclose(b, a, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(q_new, q_ref, atol=1e-9)
+
+
+def test_newton_ik_converges_to_the_same_joints_on_both_engines():
+    arm = robot("pa10")
+    par = am.Parametrization(arm)
+    rng = np.random.default_rng(8)
+    genes = par.random_genes(64, rng)
+    reachable = arm.task_position(arm.random_configurations(64, seed=8))
+    warm = arm.random_configurations(64, seed=9)
+    warm[::2] = np.nan  # half the rows start cold (ranked seeded starts)
+    (q_ref, ok_ref), (q_new, ok_new) = both(par.decode, genes, reachable, warm_start=warm)
+    np.testing.assert_array_equal(ok_new, ok_ref)
+    assert ok_ref.sum() > 32
+    np.testing.assert_allclose(q_new[ok_ref], q_ref[ok_ref], atol=1e-8)
+    np.testing.assert_allclose(arm.task_position(q_new[ok_new]), reachable[ok_new], atol=1e-9)

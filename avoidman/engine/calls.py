@@ -9,6 +9,7 @@ from numba import get_num_threads
 
 from .kernels import chain as _chain
 from .kernels import first as _first
+from .kernels import newton as _newton
 from .kernels import potential as _potential
 from .pack import packed_chain, packed_scene, unit_ball_volumes
 
@@ -148,3 +149,51 @@ def potential(scene, tips: np.ndarray) -> np.ndarray | None:
         out,
     )
     return out.reshape(batch)
+
+
+def newton_iterate(pieces, point, target, start, ik):
+    """Levenberg–Marquardt rows of :class:`avoidman.optimize.newton_ik.NewtonIK`, compiled.
+
+    Args:
+        pieces: m (rotation (B, 3, 3), position (B, 3)) segments; ``point`` (B, 3) the EE point.
+        target: (B, m); start: (B, m) finite starts.
+        ik: the :class:`~avoidman.optimize.newton_ik.NewtonIK` (axes, limits, options).
+
+    Returns:
+        ``(q, e2, iterations)``: (B, m), (B,) squared errors and (B,) iterations per row.
+    """
+    count, m = start.shape
+    rotations = np.empty((count, m, 9))
+    positions = np.empty((count, m, 3))
+    for j, (rotation, position) in enumerate(pieces):
+        rotations[:, j] = (
+            rotation.reshape(-1, 9) if rotation.shape[0] == count else rotation[0].reshape(9)
+        )
+        positions[:, j] = position
+    q = np.empty((count, m))
+    e2 = np.empty(count)
+    iterations = np.empty(count, dtype=np.int64)
+    _run(
+        _newton.iterate_rows,
+        _newton.iterate_parallel,
+        count,
+        rotations,
+        positions,
+        np.ascontiguousarray(point, dtype=float),
+        np.ascontiguousarray(target, dtype=float),
+        np.ascontiguousarray(start, dtype=float),
+        ik.ik_axes,
+        ik.ik_revolute,
+        ik.rows_int,
+        ik.lower,
+        ik.upper,
+        ik.wraps,
+        ik.tolerance,
+        ik.max_iterations,
+        ik.max_step,
+        ik.bias,
+        q,
+        e2,
+        iterations,
+    )
+    return q, e2, iterations

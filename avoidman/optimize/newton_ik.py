@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import engine
 from .._validation import check_count, check_positive
 from ..errors import InputError
 from ..kinematics import Robot
@@ -107,6 +108,11 @@ class NewtonIK:
         self.lower = robot.lower[self.ik_index]
         self.upper = robot.upper[self.ik_index]
         self._wraps = chain.revolute[self.ik_index] & ~np.isfinite(self.lower)
+        # the same, contiguous and typed, for the compiled iterations
+        self.ik_axes = np.ascontiguousarray(chain.axis[self.ik_index], dtype=float)
+        self.ik_revolute = np.ascontiguousarray(chain.revolute[self.ik_index], dtype=np.bool_)
+        self.rows_int = np.ascontiguousarray(self.rows, dtype=np.int64)
+        self.wraps = np.ascontiguousarray(self._wraps, dtype=np.bool_)
         reach = np.sum(np.linalg.norm(chain.placement_translation, axis=-1)) + np.linalg.norm(
             self._ee_offset
         )
@@ -260,7 +266,14 @@ class NewtonIK:
 
     def _iterate(self, segments, target, q):
         """LM iterations from ``q``; rows stop when converged or stalled (< 10 % error
-        reduction over ``_STALL`` iterations)."""
+        reduction over ``_STALL`` iterations). Compiled per row on the compiled engine."""
+        if engine.compiled():
+            pieces, point = segments
+            q, e2, iterations = engine.dispatch.kernels().newton_iterate(
+                pieces, point, target, q, self
+            )
+            self.last_iterations += int(iterations.max(initial=0))
+            return q, e2 <= self.tolerance**2
         q = q.copy()
         ee, jacobian = self._evaluate(segments, q)
         error = target - ee

@@ -14,86 +14,66 @@ POLYGON, BOX, SPHERE = 0, 1, 2
 
 
 @njit(cache=True, nogil=True)
-def _polygon(x, y, edges, lo, hi):  # pragma: no cover
-    """Signed distance to a polygon: min over edges of the clamped projection, negative where the
-    winding number (Sunday's crossing rule) is non-zero. ``edges`` rows: a_x, a_y, e_x, e_y,
-    e_x/‖e‖², e_y/‖e‖², b_y."""
-    best = np.inf
+def _polygon(x, y, count, edges, lo, hi, best, winding, d):  # pragma: no cover
+    """d ← min(d, signed distance to a polygon) for the first ``count`` points (x, y).
+
+    The distance is the minimum over edges of the clamped projection, negative where the winding
+    number (Sunday's crossing rule) is non-zero; ``edges`` rows: a_x, a_y, e_x, e_y, e_x/‖e‖²,
+    e_y/‖e‖², b_y. Loops run over the points innermost, so they vectorize.
+    """
+    for p in range(count):
+        best[p] = np.inf
+        winding[p] = 0
     for k in range(edges.shape[0]):
-        ax, ay, ex, ey, fx, fy = (
-            edges[k, 0],
-            edges[k, 1],
-            edges[k, 2],
-            edges[k, 3],
-            edges[k, 4],
-            edges[k, 5],
-        )
-        dx = x - ax
-        dy = y - ay
-        t = dx * fx + dy * fy
-        t = min(max(t, 0.0), 1.0)
-        dx -= t * ex
-        dy -= t * ey
-        value = dx * dx + dy * dy
-        if value < best:
-            best = value
-    d = math.sqrt(best)
-    if x >= lo[0] and x <= hi[0] and y >= lo[1] and y <= hi[1]:
-        winding = 0
-        for k in range(edges.shape[0]):
-            ax, ay, ex, ey, by = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3], edges[k, 6]
-            left = ex * (y - ay) - ey * (x - ax)
-            if ay <= by:
-                if ay <= y and y < by and left > 0.0:
-                    winding += 1
-            elif by <= y and y < ay and left < 0.0:
-                winding -= 1
-        if winding != 0:
-            d = -d
-    return d
+        ax, ay, ex, ey = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3]
+        fx, fy, by = edges[k, 4], edges[k, 5], edges[k, 6]
+        for p in range(count):
+            dx = x[p] - ax
+            dy = y[p] - ay
+            t = min(max(dx * fx + dy * fy, 0.0), 1.0)
+            dx -= t * ex
+            dy -= t * ey
+            best[p] = min(best[p], dx * dx + dy * dy)
+        upward = ay <= by
+        for p in range(count):
+            left = ex * (y[p] - ay) - ey * (x[p] - ax)
+            if upward:
+                winding[p] += (ay <= y[p]) & (y[p] < by) & (left > 0.0)
+            else:
+                winding[p] -= (by <= y[p]) & (y[p] < ay) & (left < 0.0)
+    for p in range(count):
+        value = math.sqrt(best[p])
+        boxed = x[p] >= lo[0] and x[p] <= hi[0] and y[p] >= lo[1] and y[p] <= hi[1]
+        if boxed and winding[p] != 0:
+            value = -value
+        d[p] = min(d[p], value)
 
 
 @njit(cache=True, nogil=True)
-def _box(x, y, z, p):  # pragma: no cover
-    """Signed distance to a box; ``p``: centre (3), rotation (9, row-major), half-extents (3)."""
-    dx, dy, dz = x - p[0], y - p[1], z - p[2]
-    outside = 0.0
-    largest = -np.inf
-    for j in range(3):
-        value = abs(dx * p[3 + j] + dy * p[6 + j] + dz * p[9 + j]) - p[12 + j]
-        if value > 0.0:
-            outside += value * value
-        if value > largest:
-            largest = value
-    return math.sqrt(outside) + min(largest, 0.0)
+def _box(x, y, z, count, q, d):  # pragma: no cover
+    """d ← min(d, signed distance to a box); ``q``: centre, rotation (row-major), half-extents."""
+    for p in range(count):
+        dx, dy, dz = x[p] - q[0], y[p] - q[1], z[p] - q[2]
+        outside = 0.0
+        largest = -np.inf
+        for j in range(3):
+            value = abs(dx * q[3 + j] + dy * q[6 + j] + dz * q[9 + j]) - q[12 + j]
+            outside += max(value, 0.0) ** 2
+            largest = max(largest, value)
+        d[p] = min(d[p], math.sqrt(outside) + min(largest, 0.0))
 
 
 @njit(cache=True, nogil=True)
-def scene_distance(x, y, z, kinds, bounds, starts, data, reach):  # pragma: no cover
-    """Signed distance to the nearest object whose bounding box widened by ``reach`` holds the
-    point (+inf where none does: every layer there has a = 0)."""
-    best = np.inf
-    for o in range(kinds.shape[0]):
-        lo, hi = bounds[o, 0], bounds[o, 1]
-        if x < lo[0] - reach or x > hi[0] + reach or y < lo[1] - reach or y > hi[1] + reach:
-            continue
-        if z < lo[2] - reach or z > hi[2] + reach:
-            continue
-        part = data[starts[o] : starts[o + 1]]
-        if kinds[o] == POLYGON:
-            d = _polygon(x, y, part.reshape((-1, 7)), lo, hi)
-        elif kinds[o] == BOX:
-            d = _box(x, y, z, part)
-        else:
-            d = math.sqrt((x - part[0]) ** 2 + (y - part[1]) ** 2 + (z - part[2]) ** 2) - part[3]
-        if d < best:
-            best = d
-    return best
+def _sphere(x, y, z, count, q, d):  # pragma: no cover
+    """d ← min(d, ‖x − c‖ − r)."""
+    for p in range(count):
+        value = math.sqrt((x[p] - q[0]) ** 2 + (y[p] - q[1]) ** 2 + (z[p] - q[2]) ** 2) - q[3]
+        d[p] = min(d[p], value)
 
 
 @njit(cache=True, nogil=True)
 def potential_one(
-    tips, t, kinds, bounds, starts, data, boundaries, table, reach
+    tips, t, kinds, bounds, starts, data, boundaries, table, reach, work, winding
 ):  # pragma: no cover
     """U = Σ_i Σ_j a(d(s_ij)) of one arm shape (docs/theory.md §4).
 
@@ -101,23 +81,47 @@ def potential_one(
 
         s_{ij} = (1 - t_j) r_{i-1} + t_j r_i,\\qquad
         a(d) = v_k \\text{ for } d \\in u_k,\\ 0 \\text{ beyond the outer shell}
+
+    An object whose bounding box widened by ``reach`` holds none of the points is skipped (every
+    point has a = 0 from it). ``work`` (5, P) and ``winding`` (P,) are scratch, P = n N.
     """
-    total = 0.0
-    layers = boundaries.shape[0]
-    for i in range(tips.shape[0] - 1):
-        for j in range(t.shape[0]):
+    links, count = tips.shape[0] - 1, t.shape[0]
+    total = links * count
+    x, y, z, d, best = work[0], work[1], work[2], work[3], work[4]
+    for i in range(links):
+        for j in range(count):
             w1 = t[j]
             w0 = 1.0 - w1
-            x = w0 * tips[i, 0] + w1 * tips[i + 1, 0]
-            y = w0 * tips[i, 1] + w1 * tips[i + 1, 1]
-            z = w0 * tips[i, 2] + w1 * tips[i + 1, 2]
-            d = scene_distance(x, y, z, kinds, bounds, starts, data, reach)
-            index = 0
-            for k in range(layers):
-                if d > boundaries[k]:
-                    index += 1
-            total += table[index]
-    return total
+            p = i * count + j
+            x[p] = w0 * tips[i, 0] + w1 * tips[i + 1, 0]
+            y[p] = w0 * tips[i, 1] + w1 * tips[i + 1, 1]
+            z[p] = w0 * tips[i, 2] + w1 * tips[i + 1, 2]
+            d[p] = np.inf
+    for o in range(kinds.shape[0]):
+        lo, hi = bounds[o, 0], bounds[o, 1]
+        near = False
+        for p in range(total):
+            inside = x[p] >= lo[0] - reach and x[p] <= hi[0] + reach
+            inside = inside and y[p] >= lo[1] - reach and y[p] <= hi[1] + reach
+            if inside and z[p] >= lo[2] - reach and z[p] <= hi[2] + reach:
+                near = True
+                break
+        if not near:
+            continue
+        part = data[starts[o] : starts[o + 1]]
+        if kinds[o] == POLYGON:
+            _polygon(x, y, total, part.reshape((-1, 7)), lo, hi, best, winding, d)
+        elif kinds[o] == BOX:
+            _box(x, y, z, total, part, d)
+        else:
+            _sphere(x, y, z, total, part, d)
+    value = 0.0
+    for p in range(total):
+        index = 0
+        for k in range(boundaries.shape[0]):
+            index += d[p] > boundaries[k]
+        value += table[index]
+    return value
 
 
 @njit(cache=True, nogil=True)
@@ -125,8 +129,13 @@ def potential_rows(
     lo, hi, tips, t, kinds, bounds, starts, data, boundaries, table, reach, out
 ):  # pragma: no cover
     """:func:`potential_one` of the shapes lo..hi − 1 of ``tips`` (B, n + 1, 3)."""
+    points = (tips.shape[1] - 1) * t.shape[0]
+    work = np.empty((5, points))
+    winding = np.empty(points, dtype=np.int64)
     for b in range(lo, hi):
-        out[b] = potential_one(tips[b], t, kinds, bounds, starts, data, boundaries, table, reach)
+        out[b] = potential_one(
+            tips[b], t, kinds, bounds, starts, data, boundaries, table, reach, work, winding
+        )
 
 
 @njit(cache=True, nogil=True, parallel=True)
