@@ -7,9 +7,20 @@ import warnings
 import numpy as np
 
 from ..analysis import SingularityWarning, analyze
+from ..engine import use_engine
 from ..kinematics import load_robot
 from .baselines import BaselineUnavailable, PinocchioLoop, RTBLoop
-from .core import Record, Settings, Timing, elapsed, interleaved
+from .core import (
+    NUMPY_ENGINE,
+    Record,
+    Settings,
+    Timing,
+    compiled_engine,
+    elapsed,
+    interleaved,
+    numba_threads,
+    on_engine,
+)
 
 ROBOTS = ("pa10", "planar7", "panda")
 
@@ -84,8 +95,9 @@ def _robot(robot, settings: Settings, log) -> list[Record]:
     log(f"  {robot.name}: {agreement}")
     single = _single(robot, batch, loops, settings)
     batched = _batched(robot, batch, loops, settings)
-    batched.notes.extend([agreement, *skipped])
-    return [single, batched]
+    for record in batched:
+        record.notes.extend([agreement, *skipped])
+    return [single, *batched]
 
 
 def _loop_sample(loop, settings: Settings, batch: np.ndarray) -> int:
@@ -99,7 +111,16 @@ def _single(robot, batch, loops, settings: Settings) -> Record:
     count = min(settings.single_calls, len(batch))
     configurations = batch[:count]
     analyze(robot, configurations[0])  # warm caches and lazy imports
-    samples = {"avoidman": []}
+    engines = {"avoidman": lambda q: analyze(robot, q)}
+    if compiled_engine():
+
+        def numpy_analyze(q):
+            with use_engine("numpy"):
+                return analyze(robot, q)
+
+        engines[NUMPY_ENGINE] = numpy_analyze
+        numpy_analyze(configurations[0])
+    samples = {name: [] for name in engines}
     prepared = {}
     for loop in loops:
         samples[loop.name] = []
@@ -108,7 +129,8 @@ def _single(robot, batch, loops, settings: Settings) -> Record:
     rtb_count = min(settings.rtb_sample, count)
     # alternate implementations call by call, so that load changes hit all alike
     for k in range(count):
-        samples["avoidman"].append(elapsed(analyze, robot, configurations[k]))
+        for name, function in engines.items():
+            samples[name].append(elapsed(function, configurations[k]))
         for loop in loops:
             if isinstance(loop, PinocchioLoop) or k < rtb_count:
                 samples[loop.name].append(elapsed(loop.run, prepared[loop.name][k : k + 1]))
@@ -121,14 +143,32 @@ def _single(robot, batch, loops, settings: Settings) -> Record:
         f"{count} calls of analyze(robot, q), each on its own configuration; RTB loops on the "
         f"first {rtb_count}"
     )
+    record.budget_target(15e-6, f"one {robot.name} configuration")
+    record.ratio_target(PINOCCHIO, 5.0, f"one {robot.name} configuration vs Pinocchio loop")
     return record
 
 
-def _batched(robot, batch, loops, settings: Settings) -> Record:
-    """``analyze(robot, Q)`` with Q of ``settings.batch`` rows against the loops."""
-    analyze(robot, batch)  # warm-up
-    functions = {"avoidman": (lambda: analyze(robot, batch), settings.batch_repeats, len(batch))}
+def _batched(robot, batch, loops, settings: Settings) -> list[Record]:
+    """``analyze(robot, Q)`` with Q of ``settings.batch`` rows against the loops.
+
+    On the compiled engine, once on one numba thread (the targets) and once on two, beside the
+    numpy engine; the loops are timed once and shown in both records.
+    """
+    threads = (1, 2) if compiled_engine() else (None,)
+    functions = {}
+    for count in threads:
+
+        def ours(count=count):
+            with numba_threads(count or 1):
+                return analyze(robot, batch)
+
+        ours()  # warm-up (and the threaded driver's compilation)
+        functions[count] = (ours, settings.batch_repeats, len(batch))
     notes = [f"avoidman: {settings.batch_repeats} calls of analyze(robot, Q), Q of {len(batch)}"]
+    if compiled_engine():
+        numpy_engine = on_engine("numpy", lambda: analyze(robot, batch))
+        numpy_engine()
+        functions[NUMPY_ENGINE] = (numpy_engine, settings.batch_repeats, len(batch))
     for loop in loops:
         count = _loop_sample(loop, settings, batch)
         prepared = loop.prepare(batch[:count])
@@ -141,12 +181,18 @@ def _batched(robot, batch, loops, settings: Settings) -> Record:
             f"{loop.name}: {settings.loop_repeats} runs over {count} of the configurations"
         )
     samples = interleaved(functions)
-    record = Record(
-        f"analysis {robot.name}, batch of {len(batch)} (per configuration)",
-        Timing(samples.pop("avoidman")),
-        {name: Timing(values) for name, values in samples.items()},
-        notes=["; ".join(notes)],
-    )
-    record.ratio_target(PINOCCHIO, 10.0, f"batched {robot.name} vs Pinocchio loop")
-    record.ratio_target(RTB_DH, 100.0, f"batched {robot.name} vs RTB loop")
-    return record
+    baselines = {name: Timing(values) for name, values in samples.items() if name not in threads}
+    records = []
+    for count in threads:
+        suffix = "" if count is None else f", {count} thread{'s' if count > 1 else ''}"
+        record = Record(
+            f"analysis {robot.name}, batch of {len(batch)}{suffix} (per configuration)",
+            Timing(samples[count]),
+            dict(baselines),
+            notes=["; ".join(notes)],
+        )
+        if count in (None, 1):
+            record.ratio_target(PINOCCHIO, 25.0, f"batched {robot.name} vs Pinocchio loop")
+            record.ratio_target(RTB_DH, 300.0, f"batched {robot.name} vs RTB loop")
+        records.append(record)
+    return records

@@ -17,16 +17,17 @@ import numpy as np
 
 from ..cli.simulate import controller_hints, make_controller
 from ..control import Controller, MultiplePreview
+from ..engine import use_engine
 from ..scenario import load_scenario
 from ..sim import loop as sim_loop
 from ..sim.loop import simulate
 from ..sim.window import PreviewWindow
 from .baselines import LoopGA
-from .core import Record, Settings, Timing
+from .core import NUMPY_ENGINE, Record, Settings, Timing, compiled_engine
 
 SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
 MOVING = "planar_moving"
-BUDGETS = {"planar": 2e-3, "PA10": 10e-3}
+BUDGETS = {"planar": 1.0e-3, "PA10": 2.5e-3}
 
 
 class TimedController(Controller):
@@ -198,6 +199,12 @@ def run(settings: Settings, log=print) -> list[Record]:
         _, _, base_periods, _ = timed_run(
             scenario, _baseline_controller(controller), base_duration, q0=q0
         )
+        baselines = {"same controller, GA one individual at a time": Timing(base_periods)}
+        if compiled_engine():
+            with use_engine("numpy"):
+                numpy_controller = make_controller("multiple", hints)
+                _, _, numpy_periods, _ = timed_run(scenario, numpy_controller, duration)
+            baselines = {NUMPY_ENGINE: Timing(numpy_periods), **baselines}
         law = np.concatenate(laws)
         what = (
             f"command (median {np.median(np.concatenate(commands)) * 1e3:.2f} ms) + tracking "
@@ -208,11 +215,12 @@ def run(settings: Settings, log=print) -> list[Record]:
         record = Record(
             f"multiple-preview control period {label} (per period)",
             Timing(np.concatenate(periods)),
-            {"same controller, GA one individual at a time": Timing(base_periods)},
+            baselines,
             notes=[
                 f"{what}, timed inside simulate on {name} ({steps} periods × "
                 f"{settings.experiment_repeats} runs); baseline over the first "
-                f"{base_duration:g} s ({base_periods.size} periods) from the same q0"
+                f"{base_duration:g} s ({base_periods.size} periods) from the same q0; the "
+                "numpy engine over the same run once"
             ],
         )
         record.budget_target(BUDGETS[label], f"multiple-preview period {label}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -227,6 +228,44 @@ def interleaved(
             if r < repeats:
                 samples[name].extend(time_calls(function, 1, per))
     return {name: np.asarray(values) for name, values in samples.items()}
+
+
+#: Name of the numpy-engine entry next to each compiled-engine timing.
+NUMPY_ENGINE = "avoidman, numpy engine"
+
+
+def compiled_engine() -> bool:
+    """Whether the compiled engine is in force (then the numpy engine is timed beside it)."""
+    from ..engine import compiled
+
+    return compiled()
+
+
+def on_engine(name: str, function: Callable[[], object]) -> Callable[[], object]:
+    """``function`` run with the engine ``name`` (``"numba"`` or ``"numpy"``)."""
+    from ..engine import use_engine
+
+    def run():
+        with use_engine(name):
+            return function()
+
+    return run
+
+
+@contextmanager
+def numba_threads(count: int):
+    """Run a block with ``count`` numba threads (no-op on the numpy engine)."""
+    if not compiled_engine():
+        yield
+        return
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(count, numba.config.NUMBA_NUM_THREADS))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 def elapsed(function: Callable[..., object], *args) -> float:

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from ..engine import use_engine
 from ..indices import amsip
 from ..optimize.ga import OneStepGA
 from ..scenario import load_scenario
 from .baselines import LoopGA
-from .core import Record, Settings, Timing, time_calls
+from .core import NUMPY_ENGINE, Record, Settings, Timing, compiled_engine, interleaved, on_engine
 
 SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
 POPULATION = 32
+#: Generation budgets (seconds) of the targets.
+BUDGETS = {"planar": 0.3e-3, "PA10": 1.0e-3}
 
 
 def check_fitness(ga: OneStepGA, scenario, target) -> float:
@@ -38,20 +41,35 @@ def run(settings: Settings, log=print) -> list[Record]:
         worst = check_fitness(ga, scenario, target)
         agreement = f"batched fitness = amsip(q) one at a time (max relative Δ {worst:.1e})"
         log(f"  GA {label}: {agreement}")
-        ours = time_calls(lambda ga=ga, t=target: ga.step(t), settings.ga_generations)
-        theirs = time_calls(lambda g=loop, t=target: g.step(t), settings.ga_loop_generations)
-        records.append(
-            Record(
-                f"GA generation {label}, population {POPULATION} (per generation)",
-                Timing(ours),
-                {"GA evaluating one individual at a time": Timing(theirs)},
-                notes=[
-                    f"scenario {name}, AMSIP fitness at r_d(0), after {settings.ga_warmup} "
-                    f"warm-up generations; {settings.ga_generations} timed generations "
-                    f"(OneStepGA.step), {settings.ga_loop_generations} of the loop GA; "
-                    f"{ga.parametrization.method} IK",
-                    agreement,
-                ],
-            )
+        functions = {
+            "avoidman": (lambda ga=ga, t=target: ga.step(t), settings.ga_generations, 1),
+            "GA evaluating one individual at a time": (
+                lambda g=loop, t=target: g.step(t),
+                settings.ga_loop_generations,
+                1,
+            ),
+        }
+        if compiled_engine():
+            reference = OneStepGA(robot, "amsip", population=POPULATION, seed=0, **options)
+            with use_engine("numpy"):
+                for _ in range(settings.ga_warmup):
+                    reference.step(target)
+            step = on_engine("numpy", lambda g=reference, t=target: g.step(t))
+            functions[NUMPY_ENGINE] = (step, settings.ga_generations, 1)
+        samples = interleaved(functions)
+        ours = samples.pop("avoidman")
+        record = Record(
+            f"GA generation {label}, population {POPULATION} (per generation)",
+            Timing(ours),
+            {name: Timing(values) for name, values in samples.items()},
+            notes=[
+                f"scenario {name}, AMSIP fitness at r_d(0), after {settings.ga_warmup} "
+                f"warm-up generations; {settings.ga_generations} timed generations "
+                f"(OneStepGA.step), {settings.ga_loop_generations} of the loop GA; "
+                f"{ga.parametrization.method} IK",
+                agreement,
+            ],
         )
+        record.budget_target(BUDGETS[label], f"GA generation {label}")
+        records.append(record)
     return records

@@ -84,12 +84,29 @@ def machine_info() -> dict[str, str]:
         "pinocchio": pinocchio.__version__,
         "platform": platform.platform(),
     }
+    info.update(engine_info())
     try:
         import roboticstoolbox
 
         info["roboticstoolbox-python"] = roboticstoolbox.__version__
     except ImportError:
         info["roboticstoolbox-python"] = "not installed"
+    return info
+
+
+def engine_info() -> dict[str, str]:
+    """The engine in force, numba's version, its threads and threading layer."""
+    from ..engine import active_engine, numba_available
+
+    info = {"engine": active_engine()}
+    if not numba_available():
+        info["numba"] = "not installed (numpy engine only)"
+        return info
+    import numba
+
+    from ..engine.calls import threads
+
+    info["numba"] = f"{numba.__version__}, {threads()} threads (numba.get_num_threads)"
     return info
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from ..optimize.maps import distribution_map
 from ..scenario import load_scenario
 from .baselines import loop_map_cells, numpy_map
-from .core import Record, Settings, Timing, interleaved
+from .core import NUMPY_ENGINE, Record, Settings, Timing, compiled_engine, interleaved, on_engine
 
 #: The EE point of the published AMSIP map (docs/theory.md §7), metres.
 TARGET = np.array([0.85, 2.15])
@@ -58,16 +58,17 @@ def run(settings: Settings, log=print) -> list[Record]:
     )
     log(f"  map: {agreement}")
 
-    samples = interleaved(
-        {
-            "avoidman": (ours, settings.map_repeats, 1),
-            "numpy, all cells at once": (
-                lambda: numpy_map(robot, scene, TARGET, unit, step),
-                max(1, (settings.map_repeats + 1) // 2),
-                1,
-            ),
-        }
-    )
+    functions = {
+        "avoidman": (ours, settings.map_repeats, 1),
+        "numpy, all cells at once": (
+            lambda: numpy_map(robot, scene, TARGET, unit, step),
+            max(1, (settings.map_repeats + 1) // 2),
+            1,
+        ),
+    }
+    if compiled_engine():
+        functions[NUMPY_ENGINE] = (on_engine("numpy", ours), settings.map_repeats, 1)
+    samples = interleaved(functions)
     start = time.perf_counter()
     loop_map_cells(robot, scene, TARGET, unit, angles)
     per_cell = (time.perf_counter() - start) / len(angles)
@@ -76,7 +77,7 @@ def run(settings: Settings, log=print) -> list[Record]:
         f"AMSIP map {side} × {side}, planar_steps, EE (85, 215) cm (per map)",
         Timing(samples.pop("avoidman")),
         {
-            "numpy, all cells at once": Timing(samples["numpy, all cells at once"]),
+            **{name: Timing(values) for name, values in samples.items()},
             "Python loop over cells": Timing(loop_total),
         },
         notes=[
@@ -87,5 +88,5 @@ def run(settings: Settings, log=print) -> list[Record]:
         ],
     )
     if side == 360:
-        record.budget_target(0.2, "360 × 360 AMSIP map")
+        record.budget_target(0.04, "360 × 360 AMSIP map")
     return [record]

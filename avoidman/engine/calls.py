@@ -10,6 +10,7 @@ from numba import get_num_threads
 from .kernels import chain as _chain
 from .kernels import first as _first
 from .kernels import newton as _newton
+from .kernels import planar_map as _planar_map
 from .kernels import potential as _potential
 from .pack import packed_chain, packed_scene, unit_ball_volumes
 
@@ -197,3 +198,57 @@ def newton_iterate(pieces, point, target, start, ik):
         iterations,
     )
     return q, e2, iterations
+
+
+#: The packed form of "no scene" for the map kernel (¹E alone).
+_NO_SCENE = (
+    np.zeros(2),
+    np.zeros(0, dtype=np.int64),
+    np.zeros((0, 2, 3)),
+    np.zeros(1, dtype=np.int64),
+    np.zeros(0),
+    np.zeros(1),
+    np.zeros(2),
+    0.0,
+)
+
+
+def planar_map(
+    grid, lengths, relative, sign, base, weights, length_unit, strict, rtol, scene, ke, ku
+):
+    """Cells of a planar distribution map (C, n − 2) on the compiled engine.
+
+    Returns:
+        ``(values, energy, potential, ok)``, each (C,): k_e ¹E + k_u U, ¹E, U and reachability
+        (the first three are meaningful where ``ok``).
+    """
+    count = grid.shape[0]
+    packed = _NO_SCENE
+    if scene is not None:
+        p = packed_scene(scene)
+        packed = (p.t, p.kinds, p.bounds, p.starts, p.data, p.boundaries, p.table, p.margin)
+    values, energy, potential = np.zeros(count), np.zeros(count), np.zeros(count)
+    ok = np.zeros(count, dtype=np.bool_)
+    _run(
+        _planar_map.map_rows,
+        _planar_map.map_parallel,
+        count,
+        np.ascontiguousarray(grid, dtype=float),
+        np.ascontiguousarray(lengths, dtype=float),
+        np.ascontiguousarray(relative, dtype=float),
+        float(sign),
+        np.ascontiguousarray(base, dtype=float),
+        float(rtol),
+        _coefficients(2),
+        np.ascontiguousarray(weights, dtype=float),
+        1.0 / length_unit,
+        bool(strict),
+        packed,
+        float(ke),
+        float(ku),
+        values,
+        energy,
+        potential,
+        ok,
+    )
+    return values, energy, potential, ok

@@ -455,22 +455,29 @@ def distribution_map(
     tried = (1, -1) if branch == "best" else (BRANCHES[branch],)
     evaluate = _evaluator(index, scene, options, length_unit)
 
-    starts = range(0, total, CHUNK)
-    for start in tqdm(starts, disable=not progress, desc=f"{index} map", unit="batch", leave=False):
-        cells = slice(start, start + CHUNK)
-        points = _chain_points(lengths[:-2], grid[cells])
-        begin = points[:, -1, :]
-        best = None
-        for sign in tried:
-            tip, ok = planar_last_tip(begin, relative, tuple(lengths[-2:]), sign)
+    cells_of = _compiled_cells(index, scene, options, length_unit, lengths, relative, base)
+    if cells_of is None:
+
+        def cells_of(grid_part, sign):
+            points = _chain_points(lengths[:-2], grid_part)
+            tip, ok = planar_last_tip(points[:, -1, :], relative, tuple(lengths[-2:]), sign)
             rows = np.flatnonzero(ok)
             if rows.size == 0:
-                break
+                return rows, ()
             chain = np.empty((rows.size, n + 1, 2))
             chain[:, : n - 1] = points[rows]
             chain[:, n - 1] = tip[rows]
             chain[:, n] = relative
-            result = evaluate(chain, base)
+            return rows, evaluate(chain, base)
+
+    starts = range(0, total, CHUNK)
+    for start in tqdm(starts, disable=not progress, desc=f"{index} map", unit="batch", leave=False):
+        grid_part = grid[start : start + CHUNK]
+        best = None
+        for sign in tried:
+            rows, result = cells_of(grid_part, sign)
+            if rows.size == 0:
+                break
             if best is None:
                 best = (rows, result, np.full(rows.size, sign, dtype=np.int8))
             else:
@@ -510,6 +517,38 @@ def distribution_map(
         terms={name: term.reshape(shape) for name, term in terms.items()},
         options={key: value for key, value in options.items() if key in index_kwargs},
     )
+
+
+def _compiled_cells(index, scene, options, length_unit, lengths, relative, base):
+    """Cells computed end to end by the compiled kernel (``None``: the numpy engine, ¹E′, or a
+    scene the kernel does not take), as ``cells(grid, sign) -> (rows, (value, *terms))``."""
+    if index not in ("amsi", "amsip") or not engine.compiled():
+        return None
+    calls = engine.dispatch.kernels()
+    if index == "amsip" and calls.packed_scene(scene) is None:
+        return None
+    gains = (options["ke"], options["ku"]) if index == "amsip" else (1.0, 0.0)
+
+    def cells(grid_part, sign):
+        values, energy, potential, ok = calls.planar_map(
+            grid_part,
+            lengths,
+            relative,
+            sign,
+            base,
+            options["weights"],
+            length_unit,
+            options["strict"],
+            options["rtol"],
+            scene if index == "amsip" else None,
+            *gains,
+        )
+        rows = np.flatnonzero(ok)
+        if index == "amsi":
+            return rows, (values[rows],)
+        return rows, (values[rows], energy[rows], potential[rows])
+
+    return cells
 
 
 def _evaluator(index: str, scene, options: dict, length_unit: float):

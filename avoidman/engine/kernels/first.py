@@ -286,33 +286,51 @@ def analyze_parallel(
 
 
 @njit(cache=True, nogil=True)
+def amsi_one(jacobians, rtol, coefficients, weights, factor, strict, scratch):  # pragma: no cover
+    """¹E = Σ_{i<n} a_i V_i (docs/theory.md §4) of one Jacobian stack (n, m, n), singular values
+    scaled by ``factor``; only the singular values are formed (no axes kept).
+
+    ``scratch``: the tuple of :func:`amsi_scratch`.
+    """
+    n = jacobians.shape[0]
+    m = jacobians.shape[1]
+    ee_sigma, u, work, norms, basis, reflectors, betas, sigma = scratch
+    tol, _ = ee_decomposition(jacobians[n - 1], rtol, 0.0, ee_sigma, u, work, norms)
+    k = null_basis(work, ee_sigma, tol, basis, reflectors, betas)
+    total = 0.0
+    for i in range(n - 1):
+        if weights[i] == 0.0:
+            continue
+        rank = link_ellipsoid(jacobians[i], basis, k, tol, u, sigma, work, norms)
+        for a in range(m):
+            sigma[a] *= factor
+        total += weights[i] * measure(sigma, rank, coefficients, strict)
+    return total
+
+
+@njit(cache=True, nogil=True)
+def amsi_scratch(n, m):  # pragma: no cover
+    """Work arrays of :func:`amsi_one` for n joints and m task rows."""
+    return (
+        np.empty(m),
+        np.empty((m, m)),
+        np.empty((m, n)),
+        np.empty(m),
+        np.empty((n, n)),
+        np.empty((n, m)),
+        np.empty(m),
+        np.empty(m),
+    )
+
+
+@njit(cache=True, nogil=True)
 def amsi_rows(
     lo, hi, jacobians, rtol, coefficients, weights, factor, strict, energy
 ):  # pragma: no cover
-    """¹E = Σ_{i<n} a_i V_i (docs/theory.md §4) of Jacobian stacks lo..hi − 1 of (B, n, m, n),
-    singular values scaled by ``factor``; only the singular values are formed (no axes kept)."""
-    n, m = jacobians.shape[1], jacobians.shape[2]
-    ee_sigma = np.empty(m)
-    u = np.empty((m, m))
-    work = np.empty((m, n))
-    norms = np.empty(m)
-    basis = np.empty((n, n))
-    reflectors = np.empty((n, m))
-    betas = np.empty(m)
-    sigma = np.empty(m)
+    """:func:`amsi_one` of the Jacobian stacks lo..hi − 1 of (B, n, m, n)."""
+    scratch = amsi_scratch(jacobians.shape[1], jacobians.shape[2])
     for b in range(lo, hi):
-        J = jacobians[b]
-        tol, _ = ee_decomposition(J[n - 1], rtol, 0.0, ee_sigma, u, work, norms)
-        k = null_basis(work, ee_sigma, tol, basis, reflectors, betas)
-        total = 0.0
-        for i in range(n - 1):
-            if weights[i] == 0.0:
-                continue
-            rank = link_ellipsoid(J[i], basis, k, tol, u, sigma, work, norms)
-            for a in range(m):
-                sigma[a] *= factor
-            total += weights[i] * measure(sigma, rank, coefficients, strict)
-        energy[b] = total
+        energy[b] = amsi_one(jacobians[b], rtol, coefficients, weights, factor, strict, scratch)
 
 
 @njit(cache=True, nogil=True, parallel=True)
