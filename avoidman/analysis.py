@@ -218,10 +218,13 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
         out.rtol = rtol
         return out
     batch = q.shape[:-1]
-    fields = {
-        name: buffers[key].reshape(batch + buffers[key].shape[1:])
-        for name, key in _COMPILED_FIELDS.items()
-    }
+    if batch:
+        fields = {
+            name: buffers[key].reshape(batch + buffers[key].shape[1:])
+            for name, key in _COMPILED_FIELDS.items()
+        }
+    else:  # views of the single row
+        fields = {name: buffers[key][0] for name, key in _COMPILED_FIELDS.items()}
     if out is not None:  # an analysis of the numpy engine: it takes these arrays
         _refill(out, q, rtol, fields)
         out.__dict__["_buffers"] = buffers
