@@ -355,3 +355,20 @@ def test_newton_ik_converges_to_the_same_joints_on_both_engines():
     assert ok_ref.sum() > 32
     np.testing.assert_allclose(q_new[ok_ref], q_ref[ok_ref], atol=1e-8)
     np.testing.assert_allclose(arm.task_position(q_new[ok_new]), reachable[ok_new], atol=1e-9)
+
+
+@pytest.mark.parametrize("branch", [1, -1])
+def test_planar_closed_form_decoding_agrees_on_both_engines(branch):
+    arm = am.load_robot("planar", lengths=[0.9, 1.1, 0.7, 1.3, 0.8], load_geometry=False)
+    par = am.Parametrization(arm, branch=branch)
+    genes = par.random_genes(500, np.random.default_rng(3))
+    targets = np.random.default_rng(4).uniform(-3.0, 3.0, size=(500, 2))
+    (q0, ok0, tips0, j0), (q1, ok1, tips1, j1) = both(
+        par.decode_kinematics, genes, targets, None, branch
+    )
+    np.testing.assert_array_equal(ok1, ok0)
+    assert 0 < ok0.sum() < 500  # reachable and unreachable targets
+    np.testing.assert_allclose(q1[ok0], q0[ok0], atol=1e-12)
+    assert np.all(np.isnan(q1[~ok0, -2:]))
+    np.testing.assert_allclose(tips1, tips0, atol=1e-12)
+    np.testing.assert_allclose(j1, j0, atol=1e-12)

@@ -10,6 +10,7 @@ from numba import get_num_threads
 from .kernels import chain as _chain
 from .kernels import first as _first
 from .kernels import newton as _newton
+from .kernels import planar_decode as _planar_decode
 from .kernels import planar_map as _planar_map
 from .kernels import potential as _potential
 from .pack import packed_chain, packed_scene, unit_ball_volumes
@@ -252,3 +253,32 @@ def planar_map(
         ok,
     )
     return values, energy, potential, ok
+
+
+def planar_decode(genes, target, lengths, base, branch):
+    """Closed-form decoding of a planar arm's genes (B, n − 2) at targets (2,) or (B, 2).
+
+    Returns:
+        ``(q, ok, tips, jacobians)``: (B, n), (B,), (B, n + 1, 3), (B, n, 2, n) for every row
+        (the IK joints are meaningful where ``ok``).
+    """
+    count, n = genes.shape[0], lengths.size
+    targets = np.ascontiguousarray(np.broadcast_to(target, (count, 2)), dtype=float)
+    q = np.empty((count, n))
+    ok = np.empty(count, dtype=np.bool_)
+    tips = np.empty((count, n + 1, 3))
+    jacobians = np.empty((count, n, 2, n))
+    _planar_decode.decode_rows(
+        0,
+        count,
+        np.ascontiguousarray(genes, dtype=float),
+        targets,
+        np.ascontiguousarray(lengths, dtype=float),
+        np.ascontiguousarray(base, dtype=float),
+        float(branch),
+        q,
+        ok,
+        tips,
+        jacobians,
+    )
+    return q, ok, tips, jacobians

@@ -232,6 +232,11 @@ class Parametrization:
         ``d = target − start``, ``cos q_b = (|d|² − l_a² − l_b²) / (2 l_a l_b)`` and
         ``w = l_a + l_b e^{i q_b}`` (so ``|w| = |d|``), the elbow is ``start + l_a d w̄ / |d|²``.
         """
+        if engine.compiled():
+            q, ok, tips, jacobians = engine.dispatch.kernels().planar_decode(
+                genes, target, self._lengths, self._base, branch
+            )
+            return q, ok, (tips, jacobians)
         lengths = self._lengths
         l_a, l_b = lengths[-2], lengths[-1]
         batch, free = genes.shape
@@ -328,6 +333,8 @@ class Parametrization:
         q, ok, points = self._solve(genes, target, warm_start, branch)
         if points is None:
             tips, jacobians = engine.kinematics(self.robot, q[ok])
+        elif isinstance(points, tuple):  # the compiled decoding gave them for every row
+            tips, jacobians = points[0][ok], points[1][ok]
         else:
             tips, jacobians = self._planar_kinematics(points[ok])
         return q, ok, tips, jacobians
