@@ -101,9 +101,10 @@ def run_scenario(scenario, fov, seed: int, label: str, progress: bool) -> dict:
     return {"rows": rows, "logs": logs}
 
 
-def table(rows, unit: float, unit_name: str) -> str:
+def table(rows) -> str:
+    """The published-style table of one scenario's runs (clearance in cm)."""
     lines = [
-        f"| controller | collided | first collision | min clearance ({unit_name}) | "
+        "| controller | collided | first collision | min clearance (cm) | "
         "max tracking error (mm) | mean S |",
         "|---|---|---|---|---|---|",
     ]
@@ -114,7 +115,7 @@ def table(rows, unit: float, unit_name: str) -> str:
             first = f"{row['first_collision_time_s']:.1f} s ({hit['object']}, link {hit['link']})"
         lines.append(
             f"| {row['controller']} | {'yes' if row['collided'] else 'no'} | {first} | "
-            f"{row['min_clearance_m'] / unit:.1f} | {row['max_tracking_error_m'] * 1e3:.3f} | "
+            f"{row['min_clearance_m'] * 100:.1f} | {row['max_tracking_error_m'] * 1e3:.3f} | "
             f"{row['mean_S']:.0f} |"
         )
     return "\n".join(lines)
@@ -139,7 +140,6 @@ def main(argv=None) -> int:
     results, text = {}, []
     for name in wanted:
         scenario = load_scenario(name)
-        unit = scenario.length_unit
         settings = [("own camera", scenario.fov)]
         if name in PUBLISHED:
             camera = load_scenario(PUBLISHED[name]).fov
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
         for label, fov in settings:
             runs[label] = run_scenario(scenario, fov, args.seed, f"{name}, {label}", not args.quiet)
             heading = f"### {name}, {label}"
-            text += [heading, "", table(runs[label]["rows"], unit, scenario.unit_name), ""]
+            text += [heading, "", table(runs[label]["rows"]), ""]
             figure = out / f"S_{name}{'' if fov is None and name in PUBLISHED else '_camera'}.png"
             sim_figures.plot_s_over_time(runs[label]["logs"], figure)
         if name in PUBLISHED:
