@@ -76,3 +76,17 @@ def test_bad_amsip_inputs_give_clear_errors(robot, kwargs, error, message):
     arguments = {"scene": Scene(block(1.0, 1.5, 0.3, 0.8), SHELLS), **kwargs}
     with pytest.raises(error, match=message):
         ix.amsip(robot, np.zeros(4), **arguments)
+
+
+def test_every_colliding_shape_has_negative_amsip_on_planar_steps():
+    # Exact collision (whole link segments) implies S < 0, including links that cross the
+    # object between their sample points (each counts one v_0).
+    scenario = am.load_scenario("planar_steps")
+    robot, scene = scenario.robot, scenario.scene
+    q = robot.random_configurations(20000, seed=5)
+    tips = robot.tip_positions(q)
+    collided = scene.in_collision(tips)
+    between = collided & np.all(scene.point_distances(tips) > 0.0, axis=(-1, -2))
+    assert collided.sum() > 1000 and between.any()
+    s = ix.amsip(robot, q, scene, **scenario.index_kwargs)
+    assert np.all(s[collided] < 0.0)

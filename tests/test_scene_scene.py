@@ -41,10 +41,13 @@ def square(cx, cy, half, name="object"):
 
 
 def naive_potential(objects, shells, tips, per_link):
-    """U by brute force: every point, every object, no culling."""
+    """U by brute force: every point, every object, no culling; plus v_0 for every link whose
+    exact segment distance is <= 0 with no sample point inside."""
     pts = points_along_links(tips, per_link)
     d = np.min([o.signed_distance(pts) for o in objects], axis=0)
-    return shells.value(d).sum(axis=(-1, -2))
+    entered = Scene(objects, shells, per_link).link_distances(tips).distance <= 0.0
+    between = entered & ~np.any(d <= 0.0, axis=-1)
+    return shells.value(d).sum(axis=(-1, -2)) + shells.collision_value * between.sum(axis=-1)
 
 
 def test_potential_is_zero_far_from_the_object():
@@ -102,31 +105,41 @@ def test_point_at_exactly_the_outer_radius_counts_in_the_last_shell():
     np.testing.assert_array_equal(scene.potential(tips), [V3, 0.0])
 
 
-def test_chain_through_the_object_is_a_collision_named_by_link_and_point():
-    # Straight chain along x: link 2 runs from (1, 0) to (2, 0); points at x = 1 + j / 9.
+def test_chain_through_the_object_is_a_collision_named_by_link_and_deepest_point():
+    # Straight chain along x: link 2 runs from (1, 0) to (2, 0) through the square
+    # [1.4, 1.6] x [-0.1, 0.1]; its deepest point is the centre, 0.1 from every side.
     box = square(1.5, 0.0, 0.1, name="pillar")
     scene = Scene(box, PotentialShells(0.05))
     tips = planar_chain_tips([0.0, 0.0], [1.0, 1.0])
     assert scene.in_collision(tips)
     assert scene.potential(tips) <= V0
-    hits = scene.collisions(tips)
-    assert [(c.link, c.point_index, c.object_name) for c in hits] == [
-        (2, 4, "pillar"),
-        (2, 5, "pillar"),
-    ]
-    for c in hits:
-        x = 1.0 + c.point_index / 9.0
-        assert isinstance(c, Collision)
-        np.testing.assert_allclose(c.position, [x, 0.0, 0.0], atol=1e-15)
-        assert c.depth == pytest.approx(min(x - 1.4, 1.6 - x))
+    (hit,) = scene.collisions(tips)
+    assert isinstance(hit, Collision)
+    assert (hit.link, hit.object_name) == (2, "pillar")
+    assert hit.fraction == pytest.approx(0.5)
+    np.testing.assert_allclose(hit.position, [1.5, 0.0, 0.0], atol=1e-15)
+    assert hit.depth == pytest.approx(0.1)
 
 
 def test_a_joint_inside_the_object_is_reported_for_both_links():
     scene = Scene(square(1.0, 0.0, 0.05, name="peg"))
     tips = planar_chain_tips([0.0, math.pi / 2], [1.0, 1.0])
     hits = scene.collisions(tips)
-    assert [(c.link, c.point_index) for c in hits] == [(1, 9), (2, 0)]
+    assert [(c.link, c.fraction) for c in hits] == [(1, 1.0), (2, 0.0)]
     assert all(c.depth == pytest.approx(0.05) for c in hits)
+
+
+def test_a_link_between_its_sample_points_collides_and_counts_one_v0():
+    # A 2 cm post crossed by link 1 between two of its ten sample points (1/9 m apart).
+    post = Polygon([[0.15, -0.5], [0.17, -0.5], [0.17, 0.5], [0.15, 0.5]], name="post")
+    scene = Scene(post, PotentialShells(0.005, (V0,)))  # no shells: U is the collision term
+    tips = planar_chain_tips([0.0, 0.0], [1.0, 1.0])
+    assert np.all(scene.point_distances(tips) > 0.0)
+    assert scene.in_collision(tips)
+    assert scene.potential(tips) == V0
+    (hit,) = scene.collisions(tips)
+    assert hit.link == 1 and hit.depth == pytest.approx(0.01)
+    assert scene.link_distances(tips).distance[0] == pytest.approx(-0.01)
 
 
 def test_collision_free_shape_has_no_records():
@@ -214,10 +227,11 @@ def test_reprs_describe_the_scene():
     scene = Scene(square(0, 0, 1, name="table"))
     text = repr(scene)
     assert text.startswith("Scene(") and "'table'" in text and "planar=True" in text
-    hit = Collision(link=2, point_index=3, position=(1.0, 0.0, 0.0), object_name="t", depth=0.1)
+    hit = Collision(link=2, fraction=0.25, position=(1.0, 0.0, 0.0), object_name="t", depth=0.1)
     assert repr(hit) == (
-        "Collision(link=2, point_index=3, position=(1, 0, 0), object_name='t', depth=0.1)"
+        "Collision(link=2, fraction=0.25, position=(1, 0, 0), object_name='t', depth=0.1)"
     )
+    assert repr(scene.link_distances(np.zeros((3, 3)))).startswith("ClosestPoints(shape=(2,)")
 
 
 def test_potential_matches_brute_force_on_grid_aligned_chains():
@@ -232,10 +246,82 @@ def test_potential_matches_brute_force_on_grid_aligned_chains():
     u = scene.potential(tips)
     assert (u < 0).mean() > 0.3
     np.testing.assert_array_equal(u, naive_potential(objects, shells, tips, 5))
-    np.testing.assert_array_equal(
-        scene.in_collision(tips),
-        np.any(
-            np.min([o.signed_distance(points_along_links(tips, 5)) for o in objects], 0) <= 0,
-            axis=(-1, -2),
-        ),
-    )
+    collided = scene.in_collision(tips)
+    np.testing.assert_array_equal(collided, (scene.link_distances(tips).distance <= 0).any(-1))
+    sampled = np.min([o.signed_distance(points_along_links(tips, 5)) for o in objects], 0)
+    assert np.all(collided[np.any(sampled <= 0, axis=(-1, -2))])
+
+
+def test_link_distances_never_exceed_dense_sampling_and_agree_with_in_collision():
+    rng = np.random.default_rng(6)
+    objects = [Box([0.8, 0.2, 0.3], [0.4, 0.6, 0.5]), Sphere([-0.5, 0.5, 0.4], 0.3)]
+    scene = Scene(objects)
+    tips = np.cumsum(rng.normal(scale=0.35, size=(300, 5, 3)), axis=1)
+    result = scene.link_distances(tips)
+    assert result.distance.shape == (300, 4) and result.normal.shape == (300, 4, 3)
+    sampled = scene.signed_distance(points_along_links(tips, 2001)).min(axis=-1)
+    assert np.all(result.distance <= sampled + 1e-12)
+    assert (result.distance < 0).any() and (result.distance > 0).any()
+    np.testing.assert_array_equal(scene.in_collision(tips), (result.distance <= 0).any(-1))
+    # the nearest object is named, and each object's own distance is no nearer
+    for k, obj in enumerate(objects):
+        own = Scene(obj).link_distances(tips).distance
+        assert np.all(own >= result.distance)
+        nearest = result.object_index == k
+        np.testing.assert_array_equal(own[nearest], result.distance[nearest])
+
+
+def test_point_distance_is_the_signed_distance_with_its_gradient():
+    scene = Scene([square(0.0, 0.0, 0.5), square(1.5, 0.2, 0.3)])
+    points = np.random.default_rng(7).uniform(-1.0, 2.5, (400, 3))
+    points[:, 2] = 0.0
+    result = scene.point_distance(points)
+    np.testing.assert_allclose(result.distance, scene.signed_distance(points), atol=1e-14)
+    h = 1e-7
+    rate = (scene.signed_distance(points + h * result.normal) - result.distance) / h
+    np.testing.assert_allclose(rate, 1.0, atol=1e-6)
+    np.testing.assert_array_equal(result.normal[:, 2], 0.0)
+
+
+def test_capsule_radius_shifts_the_distance():
+    scene = Scene(Sphere([0.0, 0.0, 0.0], 0.2))
+    a, b = np.array([[-1.0, 0.5, 0.0]]), np.array([[1.0, 0.5, 0.0]])
+    assert scene.segment_distance(a, b).distance[0] == pytest.approx(0.3)
+    assert scene.segment_distance(a, b, radius=0.05).distance[0] == pytest.approx(0.25)
+    tips = np.array([[0.0, 1.0, 0.0], [0.0, 0.5, 0.0], [1.0, 0.5, 0.0]])
+    per_link = scene.link_distances(tips, radius=[0.1, 0.2]).distance
+    np.testing.assert_allclose(per_link, [0.2, 0.1])
+
+
+def test_an_empty_world_is_infinitely_far():
+    from avoidman.scene.closest import empty_closest
+
+    far = empty_closest(3, 2)
+    assert np.all(np.isinf(far.distance)) and np.all(far.object_index == -1)
+
+
+def test_bad_segments_and_radii_are_rejected():
+    scene = Scene(Sphere([0, 0, 0], 1.0))
+    with pytest.raises(ValueError, match="same shape"):
+        scene.segment_distance(np.zeros((2, 3)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="radius must be >= 0"):
+        scene.segment_distance(np.zeros(3), np.ones(3), radius=-0.1)
+    with pytest.raises(ValueError, match="radius must broadcast"):
+        scene.link_distances(np.zeros((4, 3)), radius=[0.1, 0.2])
+    with pytest.raises(ValueError, match="finite"):
+        scene.point_distance(np.array([np.nan, 0.0, 0.0]))
+
+
+def test_per_object_link_distances_keep_the_objects_apart():
+    objects = [square(0.0, 1.5, 0.3, name="a"), square(1.5, 0.0, 0.2, name="b")]
+    scene = Scene(objects)
+    tips = planar_chain_tips(np.random.default_rng(8).uniform(-3, 3, (50, 3)), [0.8] * 3)
+    each = scene.link_distances(tips, per_object=True)
+    merged = scene.link_distances(tips)
+    assert each.distance.shape == (50, 3, 2) and each.normal.shape == (50, 3, 2, 3)
+    np.testing.assert_array_equal(each.distance.min(axis=-1), merged.distance)
+    for k, obj in enumerate(objects):
+        np.testing.assert_array_equal(
+            each.distance[..., k], Scene(obj).link_distances(tips).distance
+        )
+        np.testing.assert_array_equal(each.object_index[..., k], k)

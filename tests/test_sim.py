@@ -264,3 +264,40 @@ def test_collisions_are_measured_against_the_true_moving_world(hidden_world):
     assert first is not None and 0.3 < first <= 0.25 / 0.3 + 1e-9
     assert log.collisions[0].object_name == "ram"
     assert log.U[round(first * 30)] <= -40000.0
+
+
+def test_logged_clearance_is_the_exact_link_distance(planar_case):
+    robot, path, scene = planar_case
+    log = simulate(robot, path, NoPreview(), scene=scene, duration=6.0, progress=False, seed=1)
+    exact = scene.link_distances(log.tips).distance  # (steps, n)
+    np.testing.assert_array_equal(log.link_clearance, exact)
+    np.testing.assert_array_equal(log.clearance, exact.min(axis=1))
+    np.testing.assert_array_equal(log.clearance_non_ee, exact[:, :-1].min(axis=1))
+    # never more clearance than a dense sampling of the logged shapes finds
+    dense = scene.signed_distance(am.scene.points_along_links(log.tips, 1001)).min(axis=(1, 2))
+    assert np.all(log.clearance <= dense + 1e-12)
+    np.testing.assert_array_equal(log.collided, log.clearance <= 0.0)
+    summary = log.summary()
+    assert summary["min_clearance_m"] == pytest.approx(float(log.clearance.min()))
+    assert summary["min_non_ee_clearance_m"] == pytest.approx(float(log.clearance_non_ee.min()))
+    free = simulate(robot, path, NoPreview(), duration=1.0, progress=False, seed=1)
+    assert free.summary()["min_clearance_m"] is None  # no working object: no clearance
+
+
+def test_a_link_crossing_a_post_between_its_sample_points_is_a_collision(planar_case):
+    robot, path, _ = planar_case
+    q0 = am.optimize.planar_ik(np.ones(4), np.array([0.3, 0.4]), np.array([1.0, 1.0]))[0]
+    tips = robot.tip_positions(q0)
+    # a 1 cm post across link 2, centred between its 5th and 6th sample points
+    centre = tips[1, :2] + (4.5 / 9) * (tips[2, :2] - tips[1, :2])
+    along = (tips[2, :2] - tips[1, :2]) / np.linalg.norm(tips[2, :2] - tips[1, :2])
+    across = np.array([-along[1], along[0]])
+    signs = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    corners = [centre + 0.005 * sa * along + 0.2 * sb * across for sa, sb in signs]
+    post = Scene([Polygon(np.array(corners))])
+    assert np.all(post.point_distances(tips) > 0.0)
+    log = simulate(robot, path, NoPreview(), scene=post, q0=q0, duration=0.1, progress=False)
+    assert log.collided[0] and log.collisions[0].link == 2
+    assert log.summary()["first_collision_time_s"] == 0.0
+    assert log.clearance[0] == pytest.approx(-0.005, abs=1e-9)
+    assert log.U[0] <= post.shells.collision_value

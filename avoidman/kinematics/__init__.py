@@ -1,5 +1,6 @@
 """Robots on Pinocchio: loading, tip frames, task selectors and batched tip Jacobians."""
 
+from .link_point import PointJacobian, segment_point_jacobian
 from .loading import MAX_JOINTS, available_robots, load_robot
 from .planar_urdf import planar_urdf
 from .robot import Robot
@@ -10,6 +11,7 @@ from .zoo import ZOO, ZooRobot, robots_directory
 __all__ = [
     "MAX_JOINTS",
     "TASK_ROWS",
+    "PointJacobian",
     "ZOO",
     "Robot",
     "UrdfTree",
@@ -19,6 +21,7 @@ __all__ = [
     "planar_urdf",
     "read_urdf",
     "robots_directory",
+    "segment_point_jacobian",
     "task_rows",
     "validate_urdf",
 ]

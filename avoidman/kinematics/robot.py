@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 import pinocchio as pin
 
-from .._validation import check_configuration, check_count, check_seed
+from .._validation import check_configuration, check_count, check_links, check_seed
 from ..errors import InputError
 from .chain import SerialChain
+from .link_point import PointJacobian, segment_point_jacobian
 from .tasks import task_rows
 
 #: Most configurations :meth:`Robot.random_configurations` draws in one call.
@@ -190,6 +193,42 @@ class Robot:
             Array (n, m, n), or (B, n, m, n) for a batch; ``J[..., i - 1, :, :]`` is J_i.
         """
         return self.kinematics(q)[1]
+
+    def point_jacobian(self, q, link: int, s: float) -> PointJacobian:
+        r"""A point at fraction s along link i and its Jacobians (docs/theory.md §10).
+
+        .. math::
+
+            x_i(s) = r_{i-1} + s (r_i - r_{i-1}), \qquad
+            \frac{\partial x_i(s)}{\partial q} = (1 - s) J^v_{i-1} + s J^v_i, \quad J^v_0 = 0
+
+        with :math:`J^v_i` the full (3 × n) linear Jacobian of the tip of link i; the task rows
+        take the linear rows from there and the orientation rows from the angular velocity of
+        link i.
+
+        Args:
+            q: configuration (n,) or batch (B, n).
+            link: i, 1-based, 1 <= i <= n.
+            s: fraction along the link, in [0, 1] (0: the joint where it starts, 1: its tip).
+
+        Returns:
+            :class:`~avoidman.kinematics.link_point.PointJacobian` (``point`` (..., 3),
+            ``linear`` (..., 3, n), ``task`` (..., m, n)).
+
+        Raises:
+            ValueError: bad q, a link out of range or a fraction outside [0, 1].
+        """
+        q = self.check_q(q)
+        (link,) = check_links([link], self.n)
+        if isinstance(s, bool) or not isinstance(s, numbers.Real) or not 0.0 <= float(s) <= 1.0:
+            raise ValueError(f"s must be a number in [0, 1], got {s!r}")
+        tips, origins, axes, base = self.chain.forward(q)
+        full = self.chain.spatial_jacobians(tips, origins, axes, np.arange(6))
+        linear = segment_point_jacobian(full[..., :3, :], link, s)
+        start = base if link == 1 else tips[..., link - 2, :]
+        point = (1.0 - s) * start + s * tips[..., link - 1, :]
+        spatial = np.concatenate([linear, full[..., link - 1, 3:, :]], axis=-2)
+        return PointJacobian(point, linear, spatial[..., self.task_rows, :])
 
     def ee_position(self, q) -> np.ndarray:
         """World position of the end-effector point, (3,) or (B, 3)."""

@@ -1,5 +1,7 @@
-"""Working objects, potential shells, points along links, collisions, and moving objects."""
+"""Working objects, potential shells, points along links, exact link distances, collisions, and
+moving objects."""
 
+from avoidman.scene.closest import ClosestPoints
 from avoidman.scene.dynamic import DynamicScene, MovingObject
 from avoidman.scene.link_points import points_along_links
 from avoidman.scene.motion import (
@@ -18,6 +20,7 @@ from avoidman.scene.shells import PotentialShells
 
 __all__ = [
     "Box",
+    "ClosestPoints",
     "Collision",
     "ConstantVelocity",
     "DynamicScene",

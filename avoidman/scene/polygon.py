@@ -280,27 +280,34 @@ def _first_self_intersection(v: np.ndarray) -> tuple[int, int] | None:
     keep = ~((i == 0) & (j == k - 1))
     i, j = i[keep], j[keep]
     if i.size:
-
-        def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-            return np.sign(
-                (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
-                - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
-            )
-
-        def on_segment(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-            """r lies in the bounding box of [p, q] (r is known to be collinear with it)."""
-            lo, hi = np.minimum(p, q), np.maximum(p, q)
-            return np.all((r >= lo) & (r <= hi), axis=1)
-
-        ai, bi, aj, bj = a[i], b[i], a[j], b[j]
-        o1, o2 = orient(ai, bi, aj), orient(ai, bi, bj)
-        o3, o4 = orient(aj, bj, ai), orient(aj, bj, bi)
-        meet = (o1 * o2 < 0) & (o3 * o4 < 0)
-        meet |= (o1 == 0) & on_segment(ai, bi, aj)
-        meet |= (o2 == 0) & on_segment(ai, bi, bj)
-        meet |= (o3 == 0) & on_segment(aj, bj, ai)
-        meet |= (o4 == 0) & on_segment(aj, bj, bi)
+        meet = closed_segments_meet(a[i], b[i], a[j], b[j])
         pairs += [(int(p), int(q)) for p, q in zip(i[meet], j[meet], strict=True)]
     if not pairs:
         return None
     return min((min(p), max(p)) for p in pairs)
+
+
+def closed_segments_meet(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Whether the closed segments [p, q] and [r, s] meet (touching and collinear overlap count).
+
+    The orientation test, broadcast over the leading axes of the (..., 2) end points.
+    """
+
+    def orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        return np.sign(
+            (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+            - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+        )
+
+    def within(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """c lies in the bounding box of [a, b] (c is known to be collinear with it)."""
+        return np.all((c >= np.minimum(a, b)) & (c <= np.maximum(a, b)), axis=-1)
+
+    o1, o2 = orient(p, q, r), orient(p, q, s)
+    o3, o4 = orient(r, s, p), orient(r, s, q)
+    meet = (o1 * o2 < 0) & (o3 * o4 < 0)
+    meet |= (o1 == 0) & within(p, q, r)
+    meet |= (o2 == 0) & within(p, q, s)
+    meet |= (o3 == 0) & within(r, s, p)
+    meet |= (o4 == 0) & within(r, s, q)
+    return meet

@@ -1,4 +1,4 @@
-"""A scene of working objects: signed distance, the potential U of an arm shape and collisions."""
+"""A scene of working objects: signed distances, the potential U of an arm shape, collisions."""
 
 from __future__ import annotations
 
@@ -9,10 +9,12 @@ import numpy as np
 
 from avoidman._validation import check_count
 from avoidman.errors import InputError
-from avoidman.scene._validate import as_points, check_time, reference_point
+from avoidman.scene._validate import as_finite_array, as_points, check_time, reference_point
+from avoidman.scene.closest import ClosestPoints, empty_closest, nearer
 from avoidman.scene.link_points import MAX_POINTS_PER_LINK, _points_along_links
 from avoidman.scene.motion import Twist
 from avoidman.scene.polygon import Polygon
+from avoidman.scene.segment_distance import object_segment_distance, object_segments_meet
 from avoidman.scene.shapes import Box, Mesh, Sphere
 from avoidman.scene.shells import PotentialShells
 
@@ -30,19 +32,19 @@ _LINKS_PER_BLOCK = 24576
 
 @dataclass(frozen=True)
 class Collision:
-    """One sample point of an arm that lies inside a working object (layer u_0).
+    r"""A link segment of an arm that enters a working object (docs/theory.md §10).
 
     Attributes:
         link: Link number i, 1-based as in the equations.
-        point_index: Index j of the point along the link, 0 at the link's start joint and
-            ``points_per_link - 1`` at its tip.
-        position: Coordinates of the point :math:`s_{ij}`.
-        object_name: Name of the object the point is in.
-        depth: Penetration depth :math:`-d(s_{ij}) \\ge 0`, the distance to the object's surface.
+        fraction: Parameter s in [0, 1] of the link's deepest point in the object, 0 at the
+            link's start joint and 1 at its tip.
+        position: Coordinates of that point, :math:`r_{i-1} + s (r_i - r_{i-1})`.
+        object_name: Name of the object the link enters.
+        depth: Penetration depth :math:`-\min_s d(x(s)) \ge 0` of the deepest point.
     """
 
     link: int
-    point_index: int
+    fraction: float
     position: tuple[float, ...]
     object_name: str
     depth: float
@@ -50,7 +52,7 @@ class Collision:
     def __repr__(self) -> str:
         pos = ", ".join(f"{x:.6g}" for x in self.position)
         return (
-            f"Collision(link={self.link}, point_index={self.point_index}, position=({pos}), "
+            f"Collision(link={self.link}, fraction={self.fraction:.6g}, position=({pos}), "
             f"object_name={self.object_name!r}, depth={self.depth:.6g})"
         )
 
@@ -72,8 +74,11 @@ class Scene:
 
         U = \sum_{i=1}^{n} \sum_{j} a\big(d(s_{ij})\big),
 
-    with :math:`a` the layer value of the potential shells, and the shape collides when some
-    :math:`d(s_{ij}) \le 0` (a point in :math:`u_0`).
+    with :math:`a` the layer value of the potential shells (plus one :math:`v_0` per link that
+    enters an object between its sample points, :meth:`potential`). Collisions and clearance are
+    exact for whole link segments (docs/theory.md §10): the shape collides when some link's
+    signed distance :math:`D_i = \min_{x \in \text{link } i} d(x) \le 0`
+    (:meth:`link_distances`, :meth:`in_collision`, :meth:`collisions`).
 
     Args:
         objects: One working object or a non-empty sequence of them (``Polygon``, ``Box``,
@@ -268,16 +273,21 @@ class Scene:
         return self.signed_distance(pts)
 
     def potential(self, tips: object) -> np.ndarray:
-        r"""Potential :math:`U = \sum_{ij} a(d(s_{ij}))` of arm shapes.
+        r"""Potential :math:`U` of arm shapes: the sample points' layer values (docs/theory.md §4, §10).
 
         .. math::
 
-            U = \sum_{i=1}^{n} \sum_{j=0}^{N-1} a\big(d(s_{ij})\big) \le 0
+            U = \sum_{i=1}^{n} \Big( \sum_{j=0}^{N-1} a\big(d(s_{ij})\big)
+                + v_0\, [\,D_i \le 0 \text{ and no } d(s_{ij}) \le 0\,] \Big) \le 0
 
-        Only the sample points inside an object's bounding box widened by the outer shell
-        radius are evaluated; every other point has :math:`a = 0` exactly. The points are those
-        of ``points_along_links``, computed by the same formula, so the result equals the plain
-        sum over all points.
+        with :math:`D_i = \min_{x \in \text{link } i} d(x)` the exact distance of link i's
+        segment (:meth:`link_distances`): a link that enters an object between its sample
+        points counts one :math:`v_0`, as if one of its points were inside, so that a shape
+        that collides always has a collision term (and S < 0 when :math:`|v_0|` exceeds
+        :math:`k_e E`). Only the sample points inside an object's bounding box widened by the
+        outer shell radius are evaluated; every other point has :math:`a = 0` exactly. The
+        points are those of ``points_along_links``, computed by the same formula, so the sample
+        sum equals the plain sum over all points.
 
         Args:
             tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
@@ -291,17 +301,30 @@ class Scene:
         r = self._tips(tips)
         reach = self._shells.outer_radius
         flat = r.reshape(-1, *r.shape[-2:])
+        links = flat.shape[1] - 1
+        v0 = self._shells.collision_value
         u = np.zeros(len(flat))
         for s in range(0, len(flat), self._block(flat)):
             block = flat[s : s + self._block(flat)]
-            cfg, coords = self._near_points(block, reach)
-            if cfg.size:
+            seg, coords, near = self._near_points(block, reach)
+            if not near.size:
+                continue
+            inside = np.zeros(len(block) * links, dtype=bool)
+            if seg.size:
                 a = self._shells._value(self._culled_distance(coords, reach))
-                u[s : s + len(block)] = np.bincount(cfg, weights=a, minlength=len(block))
+                u[s : s + len(block)] = np.bincount(seg // links, weights=a, minlength=len(block))
+                inside[seg[a == v0]] = True
+            # a link that enters an object between its sample points counts one v_0
+            between = near[~inside[near]]
+            if between.size:
+                hit = between[self._segments_meet(block, between)]
+                u[s : s + len(block)] += v0 * np.bincount(hit // links, minlength=len(block))
         return u.reshape(r.shape[:-2])
 
     def in_collision(self, tips: object) -> np.ndarray:
-        r"""Whether arm shapes collide: some sample point has :math:`d(s_{ij}) \le 0`.
+        r"""Whether arm shapes collide: some link segment meets an object, :math:`D_i \le 0`.
+
+        The test is exact for whole segments (docs/theory.md §10), not for sample points.
 
         Args:
             tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
@@ -314,47 +337,124 @@ class Scene:
         """
         r = self._tips(tips)
         flat = r.reshape(-1, *r.shape[-2:])
+        links = flat.shape[1] - 1
         out = np.zeros(len(flat), dtype=bool)
         for s in range(0, len(flat), self._block(flat)):
-            cfg, coords = self._near_points(flat[s : s + self._block(flat)], 0.0)
-            if cfg.size:
-                out[s + cfg[self._culled_distance(coords, 0.0) <= 0.0]] = True
+            block = flat[s : s + self._block(flat)]
+            every = np.arange(len(block) * links)
+            out[s + every[self._segments_meet(block, every)] // links] = True
         return out.reshape(r.shape[:-2])
 
     def collisions(self, tips: object) -> list[Collision]:
-        """The sample points of one arm shape that lie inside an object, one record per object.
+        """The link segments of one arm shape that enter an object, one record per object.
 
-        A joint between links i and i + 1 is a point of both links, so it is reported for both.
-        A point inside several overlapping objects gives one record per object.
+        Each record gives the link's deepest point in the object and its depth (exact for the
+        whole segment, docs/theory.md §10).
 
         Args:
             tips: Array of shape ``(n + 1, 3)`` for one configuration.
 
         Returns:
-            Collisions sorted by link, point index and object order; empty when collision-free.
+            Collisions sorted by link and object order; empty when collision-free.
 
         Raises:
             InputError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips, batched=False)
-        if not self.in_collision(r[None])[0]:  # the culled test first: most shapes are clear
-            return []
-        pts = _points_along_links(r, self._points_per_link)  # (n, N, d)
-        flat = pts.reshape(-1, pts.shape[-1])
-        records: list[tuple[int, int, int, Collision]] = []
+        start, end = r[:-1], r[1:]
+        records: list[tuple[int, int, Collision]] = []
         for k, obj in enumerate(self._objects):
-            d = obj._signed_distance(flat).reshape(pts.shape[:2])
-            for i, j in zip(*np.nonzero(d <= 0.0), strict=True):
+            meet = np.flatnonzero(object_segments_meet(obj, start, end))
+            if not meet.size:
+                continue
+            found = object_segment_distance(obj, start[meet], end[meet])
+            for row, i in enumerate(meet):
                 rec = Collision(
                     link=int(i) + 1,
-                    point_index=int(j),
-                    position=tuple(float(x) for x in pts[i, j]),
+                    fraction=float(found.fraction[row]),
+                    position=tuple(float(x) for x in found.point[row]),
                     object_name=obj.name,
-                    depth=float(-d[i, j]),
+                    depth=float(-found.distance[row]),
                 )
-                records.append((int(i), int(j), k, rec))
-        records.sort(key=lambda item: item[:3])
-        return [item[3] for item in records]
+                records.append((int(i), k, rec))
+        records.sort(key=lambda item: item[:2])
+        return [item[2] for item in records]
+
+    def link_distances(
+        self, tips: object, radius: object = 0.0, per_object: bool = False
+    ) -> ClosestPoints:
+        r"""Exact signed distance of every link segment (or capsule) to the scene (docs/theory.md §10).
+
+        .. math::
+
+            D_i = \min_o \min_{s \in [0, 1]} d_o\big(r_{i-1} + s (r_i - r_{i-1})\big) - \rho_i
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+            radius: Capsule radius :math:`\rho_i \ge 0` of the links, a number or an array that
+                broadcasts to ``(..., n)`` (e.g. one per link); 0 for bare segments.
+            per_object: also keep the objects apart: one result per link and object.
+
+        Returns:
+            :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(..., n)`` (``(..., n, K)``
+            for K objects with ``per_object``): per link the distance, its closest (or deepest)
+            point, the object point and the unit normal.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite, or a radius is negative
+                or not finite.
+        """
+        r = self._tips(tips)
+        return self._segments(r[..., :-1, :], r[..., 1:, :], radius, per_object)
+
+    def segment_distance(self, start: object, end: object, radius: object = 0.0) -> ClosestPoints:
+        r"""Exact signed distance of segments (or capsules) to the scene (docs/theory.md §10).
+
+        .. math::
+
+            D = \min_o \min_{s \in [0, 1]} d_o\big(a + s (b - a)\big) - \rho
+
+        Args:
+            start, end: Segment ends a, b, arrays of the same shape ``(..., 3)`` (``(..., 2)``
+                for a planar scene).
+            radius: Capsule radius :math:`\rho \ge 0`, a number or an array that broadcasts to
+                ``(...)``.
+
+        Returns:
+            :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(...)``.
+
+        Raises:
+            ValueError: If the ends have the wrong or different shapes or are not finite, or a
+                radius is negative or not finite.
+        """
+        a = as_points(start, "start", dims=self._dims())
+        b = as_points(end, "end", dims=self._dims())
+        if a.shape != b.shape:
+            raise ValueError(f"start and end must have the same shape, got {a.shape} and {b.shape}")
+        return self._segments(a, b, radius)
+
+    def point_distance(self, points: object) -> ClosestPoints:
+        r"""Signed distance of points to the scene with its gradient (docs/theory.md §10).
+
+        .. math::
+
+            d(x) = \min_o d_o(x), \qquad n = \nabla d(x)
+
+        The normal n is the unit vector from the nearest surface point towards x outside, and
+        out of the object from there inside (where the nearest surface point is not unique, one
+        of them is taken: n is then a one-sided gradient).
+
+        Args:
+            points: Array of shape ``(..., 3)`` (``(..., 2)`` for a planar scene).
+
+        Returns:
+            :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(...)`` (``fraction`` 0).
+
+        Raises:
+            ValueError: If the points have the wrong shape or are not finite.
+        """
+        x = as_points(points, "points", dims=self._dims())
+        return self._segments(x, x, 0.0)
 
     # -- inner ----------------------------------------------------------------------------------
 
@@ -367,7 +467,69 @@ class Scene:
         # Widen the bounding-box cull a little so that rounding never drops a point at d == reach.
         return reach * (1.0 + 1e-9) + 1e-12
 
-    def _near_points(self, r: np.ndarray, reach: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    def _segments(
+        self, a: np.ndarray, b: np.ndarray, radius: object, per_object: bool = False
+    ) -> ClosestPoints:
+        """Segment distances for validated ends (..., d) and a radius to check."""
+        shape, dim = a.shape[:-1], a.shape[-1]
+        rho = as_finite_array(radius, "radius")
+        if np.any(rho < 0.0):
+            raise ValueError(f"radius must be >= 0, got {rho.tolist()}")
+        try:
+            rho = np.broadcast_to(rho, shape).reshape(-1)
+        except ValueError:
+            raise ValueError(
+                f"radius must broadcast to shape {shape}, got shape {rho.shape}"
+            ) from None
+        fa, fb = a.reshape(-1, dim), b.reshape(-1, dim)
+        found = [object_segment_distance(obj, fa, fb) for obj in self._objects]
+        if per_object:
+            count = len(found)
+            return ClosestPoints(
+                np.stack([f.distance - rho for f in found], axis=-1),
+                np.stack([f.fraction for f in found], axis=-1),
+                np.stack([f.point for f in found], axis=-2),
+                np.stack([f.object_point for f in found], axis=-2),
+                np.stack([f.normal for f in found], axis=-2),
+                np.broadcast_to(np.arange(count), (len(fa), count)).copy(),
+            ).reshape((*shape, count))
+        best = empty_closest(len(fa), dim)
+        for k, result in enumerate(found):
+            best = nearer(best, result, k)
+        best = ClosestPoints(
+            best.distance - rho,
+            best.fraction,
+            best.point,
+            best.object_point,
+            best.normal,
+            best.object_index,
+        )
+        return best.reshape(shape)
+
+    def _segments_meet(self, r: np.ndarray, segments: np.ndarray) -> np.ndarray:
+        """Whether the given links (flat indices into tips r (b, n + 1, d)) meet some object.
+
+        Links whose bounding box misses an object's box are not tested against it.
+        """
+        links = r.shape[1] - 1
+        cfg, link = np.divmod(segments, links)
+        a, b = r[cfg, link], r[cfg, link + 1]
+        out = np.zeros(len(segments), dtype=bool)
+        for obj in self._objects:
+            lo, hi = obj.bounds
+            k = lo.size
+            near = np.all(
+                (np.maximum(a[:, :k], b[:, :k]) >= lo) & (np.minimum(a[:, :k], b[:, :k]) <= hi),
+                axis=1,
+            )
+            idx = np.flatnonzero(near & ~out)
+            if idx.size:
+                out[idx] = object_segments_meet(obj, a[idx], b[idx])
+        return out
+
+    def _near_points(
+        self, r: np.ndarray, reach: float
+    ) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
         """Sample points of tips ``r`` (b, n + 1, d) in some object's box widened by ``reach``.
 
         Link i is the segment p + t e, t in [0, 1], and its sample points have t = j / (N - 1).
@@ -376,11 +538,11 @@ class Scene:
         hull of these intervals over the objects are generated (a little generously, so that
         rounding never drops one), by the formula of points_along_links.
 
-        Returns the flat configuration index of each point and its coordinates axis by axis
-        (x, y for a planar scene, else x, y, z), each of shape (p,).
+        Returns the flat link index (configuration * n + link - 1) of each point, its
+        coordinates axis by axis (x, y for a planar scene, else x, y, z), each of shape (p,),
+        and the flat indices of every link that meets some widened box (with or without points).
         """
         dim = 2 if self._planar else 3
-        links = r.shape[-2] - 1
         flat = np.moveaxis(r[..., :dim], -1, 0)
         start = [flat[k, :, :-1].reshape(-1) for k in range(dim)]
         end = [flat[k, :, 1:].reshape(-1) for k in range(dim)]
@@ -420,7 +582,7 @@ class Scene:
         w1 = self._t[j, 0]
         w0 = 1.0 - w1
         coords = [w0 * a[point_seg] + w1 * b[point_seg] for a, b in zip(start, end, strict=True)]
-        return point_seg // links, coords
+        return point_seg, coords, seg
 
     def _culled_distance(self, coords: list[np.ndarray], reach: float) -> np.ndarray:
         """Scene signed distance of points given axis by axis, exact where d <= reach.

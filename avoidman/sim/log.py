@@ -24,16 +24,23 @@ ARRAYS = (
     "collided",
     "null_leak",
     "visible_objects",
+    "clearance",
+    "clearance_non_ee",
+    "link_clearance",
 )
 
 
 @dataclass(frozen=True)
 class CollisionEvent:
-    """A point of a link inside a working object at one step (link 1-based)."""
+    """A link segment inside a working object at one step (link 1-based).
+
+    ``fraction`` s and ``position`` locate the link's deepest point in the object,
+    r_{i-1} + s (r_i - r_{i-1}); ``depth`` is how deep it is (docs/theory.md §10).
+    """
 
     time: float
     link: int
-    point_index: int
+    fraction: float
     position: tuple
     object_name: str
     depth: float
@@ -48,9 +55,14 @@ class SimulationLog:
         E, U, S: (S,) AMSI, potential, AMSIP (E in the scenario's length unit).
         sv: (S, n, m) singular values of every link's ¹M_i (SI units).
         tracking_error: (S,) ‖r_d − r‖ in metres. saturated: (S,) a limit was hit.
-        collided: (S,) some link point inside an object. null_leak: (S,) ‖J_n L_n v‖, the EE
-        velocity the null-space term would add (zero up to rounding). visible_objects: (S,)
-        how many objects the controller's camera saw.
+        collided: (S,) some link segment meets an object (exact, docs/theory.md §10).
+        null_leak: (S,) ‖J_n L_n v‖, the EE velocity the null-space term would add (zero up to
+        rounding).
+        clearance: (S,) min over the links of the exact signed distance D_i of the link segment
+        to the world (negative: the depth of the deepest point; +inf without a scene).
+        clearance_non_ee: (S,) the same over links 1 .. n − 1 (the EE's link rides close to the
+        surface by design). link_clearance: (S, n) every D_i.
+        visible_objects: (S,) how many objects the controller's camera saw.
         collisions: every :class:`CollisionEvent`.
         future: per step, the future optimal shapes the controller aimed at (may be empty).
     """
@@ -102,6 +114,8 @@ class SimulationLog:
             "max_joint_speed_rad_s": float(np.max(np.abs(self.arrays["qdot"]))),
             "saturated_steps": int(self.arrays["saturated"].sum()),
             "max_null_leak": float(np.max(self.arrays["null_leak"])),
+            "min_clearance_m": _finite_or_none(np.min(self.arrays["clearance"])),
+            "min_non_ee_clearance_m": _finite_or_none(np.min(self.arrays["clearance_non_ee"])),
             "wall_time_s": self.wall_time_s,
         }
 
@@ -112,3 +126,9 @@ class SimulationLog:
         np.savez_compressed(directory / "log.npz", **self.arrays)
         (directory / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
         return directory
+
+
+def _finite_or_none(value) -> float | None:
+    """A JSON-safe number: ``None`` for an infinite clearance (no working object)."""
+    value = float(value)
+    return value if np.isfinite(value) else None

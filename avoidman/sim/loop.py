@@ -97,8 +97,9 @@ def simulate(
     its bound is held there and the EE task is re-solved with the others (saturation in the
     null space, :func:`~avoidman.control.limits.limited_tracking_law`); only when no joint can
     be spared does the shape motion shrink, and then the EE task. Such steps are logged as
-    saturated. Collisions are checked every period and logged with time, link and point;
-    the run goes on unless ``stop_on_collision``.
+    saturated. Collisions are checked every period on whole link segments (exact distance,
+    docs/theory.md §10) and logged with time, link and the link's deepest point; the log's
+    clearance is the smallest link distance; the run goes on unless ``stop_on_collision``.
 
     The world may move (docs/theory.md §9): collisions, U and S are measured every period
     against the true world ``scene.at(t)``. An on-line controller sees it only through its
@@ -160,6 +161,7 @@ def simulate(
     length_unit = index_kwargs.get("length_unit", 1.0)
     ke, ku = index_kwargs.get("ke", 1.0), index_kwargs.get("ku", 1.0)
     record = {name: [] for name in ARRAYS}
+    no_scene = np.full(robot.n, np.inf)
     collisions: list[CollisionEvent] = []
     future: list[list[np.ndarray]] = []
     started = time.perf_counter()
@@ -176,12 +178,12 @@ def simulate(
         sigma, rank = avoidance_singular_values(jacobians)
         energy = float(measures_from_singular_values(sigma[:-1], rank[:-1], length_unit).sum())
         potential = float(world.potential(tips)) if world is not None else 0.0
-        hits = world.collisions(tips) if world is not None else []
+        # exact distance of every link segment (docs/theory.md §10); a collision is D_i <= 0
+        clearance = world.link_distances(tips).distance if world is not None else no_scene
+        hits = world.collisions(tips) if clearance.min() <= 0.0 else []
         for hit in hits:
             collisions.append(
-                CollisionEvent(
-                    t, hit.link, hit.point_index, hit.position, hit.object_name, hit.depth
-                )
+                CollisionEvent(t, hit.link, hit.fraction, hit.position, hit.object_name, hit.depth)
             )
         state = LoopState.from_kinematics(robot, q, tips, jacobians, target, path.velocity(t), kp)
         command = controller.command(t, q, window, state)
@@ -200,6 +202,9 @@ def simulate(
             ("tracking_error", float(np.linalg.norm(tips[-1, rows] - target))),
             ("saturated", saturated),
             ("collided", bool(hits)),
+            ("clearance", float(clearance.min())),
+            ("clearance_non_ee", float(clearance[:-1].min(initial=np.inf))),
+            ("link_clearance", clearance),
             ("null_leak", leak),
             ("visible_objects", 0 if window.scene is None else len(window.scene.objects)),
         ):
