@@ -11,8 +11,8 @@ from .zoo import ZOO, ZooRobot, robots_directory
 __all__ = [
     "MAX_JOINTS",
     "TASK_ROWS",
-    "PointJacobian",
     "ZOO",
+    "PointJacobian",
     "Robot",
     "UrdfTree",
     "ZooRobot",

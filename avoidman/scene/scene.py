@@ -302,24 +302,52 @@ class Scene:
         reach = self._shells.outer_radius
         flat = r.reshape(-1, *r.shape[-2:])
         links = flat.shape[1] - 1
-        v0 = self._shells.collision_value
         u = np.zeros(len(flat))
         for s in range(0, len(flat), self._block(flat)):
             block = flat[s : s + self._block(flat)]
-            seg, coords, near = self._near_points(block, reach)
-            if not near.size:
-                continue
-            inside = np.zeros(len(block) * links, dtype=bool)
+            seg, coords, _ = self._near_points(block, reach)
             if seg.size:
                 a = self._shells._value(self._culled_distance(coords, reach))
                 u[s : s + len(block)] = np.bincount(seg // links, weights=a, minlength=len(block))
-                inside[seg[a == v0]] = True
-            # a link that enters an object between its sample points counts one v_0
-            between = near[~inside[near]]
-            if between.size:
-                hit = between[self._segments_meet(block, between)]
-                u[s : s + len(block)] += v0 * np.bincount(hit // links, minlength=len(block))
-        return u.reshape(r.shape[:-2])
+        return u.reshape(r.shape[:-2]) + self.link_collision_term(r)
+
+    def link_collision_term(self, tips: object) -> np.ndarray:
+        r"""The potential's term for links that enter an object between their sample points.
+
+        .. math::
+
+            U_{\text{links}} = v_0\, \#\{\, i : D_i \le 0 \text{ and } d(s_{ij}) > 0
+                \ \forall j \,\}
+
+        (docs/theory.md §9); :meth:`potential` is the sample sum plus this term.
+
+        Args:
+            tips: Array of shape ``(..., n + 1, 3)``: base point, then the tip of links 1..n.
+
+        Returns:
+            Array of shape ``(...)``: 0, or a multiple of :math:`v_0`.
+
+        Raises:
+            ValueError: If ``tips`` has the wrong shape or is not finite.
+        """
+        r = self._tips(tips)
+        flat = r.reshape(-1, *r.shape[-2:])
+        links = flat.shape[1] - 1
+        out = np.zeros(len(flat))
+        for s in range(0, len(flat), self._block(flat)):
+            block = flat[s : s + self._block(flat)]
+            every = np.arange(len(block) * links)
+            hit = every[self._segments_meet(block, every)]
+            if not hit.size:
+                continue
+            cfg, link = np.divmod(hit, links)
+            ends = np.stack([block[cfg, link], block[cfg, link + 1]], axis=1)
+            pts = _points_along_links(ends, self._points_per_link)[:, 0]  # the sample points
+            d = self.signed_distance(pts)
+            between = ~np.any(d <= 0.0, axis=1)
+            u = self._shells.collision_value * np.bincount(cfg[between], minlength=len(block))
+            out[s : s + len(block)] = u
+        return out.reshape(r.shape[:-2])
 
     def in_collision(self, tips: object) -> np.ndarray:
         r"""Whether arm shapes collide: some link segment meets an object, :math:`D_i \le 0`.
@@ -407,7 +435,9 @@ class Scene:
         r = self._tips(tips)
         return self._segments(r[..., :-1, :], r[..., 1:, :], radius, per_object)
 
-    def segment_distance(self, start: object, end: object, radius: object = 0.0) -> ClosestPoints:
+    def segment_distance(
+        self, start: object, end: object, radius: object = 0.0, per_object: bool = False
+    ) -> ClosestPoints:
         r"""Exact signed distance of segments (or capsules) to the scene (docs/theory.md §10).
 
         .. math::
@@ -419,9 +449,11 @@ class Scene:
                 for a planar scene).
             radius: Capsule radius :math:`\rho \ge 0`, a number or an array that broadcasts to
                 ``(...)``.
+            per_object: also keep the objects apart: one result per segment and object.
 
         Returns:
-            :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(...)``.
+            :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(...)`` (``(..., K)`` for
+            K objects with ``per_object``).
 
         Raises:
             ValueError: If the ends have the wrong or different shapes or are not finite, or a
@@ -431,7 +463,7 @@ class Scene:
         b = as_points(end, "end", dims=self._dims())
         if a.shape != b.shape:
             raise ValueError(f"start and end must have the same shape, got {a.shape} and {b.shape}")
-        return self._segments(a, b, radius)
+        return self._segments(a, b, radius, per_object)
 
     def point_distance(self, points: object) -> ClosestPoints:
         r"""Signed distance of points to the scene with its gradient (docs/theory.md §10).

@@ -10,12 +10,16 @@ from avoidman.scene.polygon import Polygon, closed_segments_meet
 
 
 def _edges(polygon: Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Start vertices, edge vectors, their squared lengths and outward unit normals."""
-    v = polygon.vertices
-    edge = np.roll(v, -1, axis=0) - v
-    length2 = np.einsum("kd,kd->k", edge, edge)
-    outward = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.sqrt(length2)[:, None]
-    return v, edge, length2, outward
+    """Start vertices, edge vectors, their squared lengths and outward unit normals (cached)."""
+    cached = polygon.__dict__.get("_segment_edges")
+    if cached is None:
+        v = polygon.vertices
+        edge = np.roll(v, -1, axis=0) - v
+        length2 = np.einsum("kd,kd->k", edge, edge)
+        outward = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.sqrt(length2)[:, None]
+        cached = (v, edge, length2, outward)
+        polygon.__dict__["_segment_edges"] = cached  # a polygon never changes
+    return cached
 
 
 def polygon_segments_meet(polygon: Polygon, start: np.ndarray, end: np.ndarray) -> np.ndarray:
