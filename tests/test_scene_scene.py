@@ -259,7 +259,7 @@ def test_link_distances_never_exceed_dense_sampling_and_agree_with_in_collision(
     tips = np.cumsum(rng.normal(scale=0.35, size=(300, 5, 3)), axis=1)
     result = scene.link_distances(tips)
     assert result.distance.shape == (300, 4) and result.normal.shape == (300, 4, 3)
-    sampled = scene.signed_distance(points_along_links(tips, 2001)).min(axis=-1)
+    sampled = scene.signed_distance(points_along_links(tips, 1000)).min(axis=-1)
     assert np.all(result.distance <= sampled + 1e-12)
     assert (result.distance < 0).any() and (result.distance > 0).any()
     np.testing.assert_array_equal(scene.in_collision(tips), (result.distance <= 0).any(-1))

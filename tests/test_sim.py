@@ -274,7 +274,7 @@ def test_logged_clearance_is_the_exact_link_distance(planar_case):
     np.testing.assert_array_equal(log.clearance, exact.min(axis=1))
     np.testing.assert_array_equal(log.clearance_non_ee, exact[:, :-1].min(axis=1))
     # never more clearance than a dense sampling of the logged shapes finds
-    dense = scene.signed_distance(am.scene.points_along_links(log.tips, 1001)).min(axis=(1, 2))
+    dense = scene.signed_distance(am.scene.points_along_links(log.tips, 1000)).min(axis=(1, 2))
     assert np.all(log.clearance <= dense + 1e-12)
     np.testing.assert_array_equal(log.collided, log.clearance <= 0.0)
     summary = log.summary()

@@ -216,12 +216,12 @@ class Robot:
             ``linear`` (..., 3, n), ``task`` (..., m, n)).
 
         Raises:
-            ValueError: bad q, a link out of range or a fraction outside [0, 1].
+            InputError: bad q, a link out of range or a fraction outside [0, 1].
         """
         q = self.check_q(q)
         (link,) = check_links([link], self.n)
         if isinstance(s, bool) or not isinstance(s, numbers.Real) or not 0.0 <= float(s) <= 1.0:
-            raise ValueError(f"s must be a number in [0, 1], got {s!r}")
+            raise InputError(f"s must be a number in [0, 1], got {s!r}", name="s")
         tips, origins, axes, base = self.chain.forward(q)
         full = self.chain.spatial_jacobians(tips, origins, axes, np.arange(6))
         linear = segment_point_jacobian(full[..., :3, :], link, s)

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from avoidman._validation import check_count
+from avoidman._validation import check_count, finite_array
 from avoidman.errors import InputError
-from avoidman.scene._validate import as_finite_array, as_points, check_time, reference_point
+from avoidman.scene._validate import as_points, check_time, reference_point
 from avoidman.scene.closest import ClosestPoints, empty_closest, nearer
 from avoidman.scene.link_points import MAX_POINTS_PER_LINK, _points_along_links
 from avoidman.scene.motion import Twist
@@ -328,7 +328,7 @@ class Scene:
             Array of shape ``(...)``: 0, or a multiple of :math:`v_0`.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite.
+            InputError: If ``tips`` has the wrong shape or is not finite.
         """
         r = self._tips(tips)
         flat = r.reshape(-1, *r.shape[-2:])
@@ -429,7 +429,7 @@ class Scene:
             point, the object point and the unit normal.
 
         Raises:
-            ValueError: If ``tips`` has the wrong shape or is not finite, or a radius is negative
+            InputError: If ``tips`` has the wrong shape or is not finite, or a radius is negative
                 or not finite.
         """
         r = self._tips(tips)
@@ -456,13 +456,15 @@ class Scene:
             K objects with ``per_object``).
 
         Raises:
-            ValueError: If the ends have the wrong or different shapes or are not finite, or a
+            InputError: If the ends have the wrong or different shapes or are not finite, or a
                 radius is negative or not finite.
         """
         a = as_points(start, "start", dims=self._dims())
         b = as_points(end, "end", dims=self._dims())
         if a.shape != b.shape:
-            raise ValueError(f"start and end must have the same shape, got {a.shape} and {b.shape}")
+            raise InputError(
+                f"start and end must have the same shape, got {a.shape} and {b.shape}", name="end"
+            )
         return self._segments(a, b, radius, per_object)
 
     def point_distance(self, points: object) -> ClosestPoints:
@@ -483,7 +485,7 @@ class Scene:
             :class:`~avoidman.scene.closest.ClosestPoints` of shape ``(...)`` (``fraction`` 0).
 
         Raises:
-            ValueError: If the points have the wrong shape or are not finite.
+            InputError: If the points have the wrong shape or are not finite.
         """
         x = as_points(points, "points", dims=self._dims())
         return self._segments(x, x, 0.0)
@@ -504,14 +506,14 @@ class Scene:
     ) -> ClosestPoints:
         """Segment distances for validated ends (..., d) and a radius to check."""
         shape, dim = a.shape[:-1], a.shape[-1]
-        rho = as_finite_array(radius, "radius")
+        rho = finite_array(radius, "radius")
         if np.any(rho < 0.0):
-            raise ValueError(f"radius must be >= 0, got {rho.tolist()}")
+            raise InputError(f"radius must be >= 0, got {rho.tolist()}", name="radius")
         try:
             rho = np.broadcast_to(rho, shape).reshape(-1)
         except ValueError:
-            raise ValueError(
-                f"radius must broadcast to shape {shape}, got shape {rho.shape}"
+            raise InputError(
+                f"radius must broadcast to shape {shape}, got shape {rho.shape}", name="radius"
             ) from None
         fa, fb = a.reshape(-1, dim), b.reshape(-1, dim)
         found = [object_segment_distance(obj, fa, fb) for obj in self._objects]
