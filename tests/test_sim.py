@@ -301,3 +301,15 @@ def test_a_link_crossing_a_post_between_its_sample_points_is_a_collision(planar_
     assert log.summary()["first_collision_time_s"] == 0.0
     assert log.clearance[0] == pytest.approx(-0.005, abs=1e-9)
     assert log.U[0] <= post.shells.collision_value
+
+
+def test_non_ee_clearance_leaves_out_every_link_that_ends_at_the_ee():
+    # the PA10's link 7 has length 0, so its link 6 ends at the EE point too
+    robot = am.load_robot("pa10", load_geometry=False)
+    q0 = np.array([0.3, 0.6, 0.2, 1.2, 0.1, 0.8, 0.0])
+    start = robot.ee_position(q0)
+    path = Polyline(np.array([start, start + np.array([0.0, 0.05, 0.0])]), speed=0.05)
+    wall = Scene([am.scene.Box(start + np.array([0.0, 0.0, 0.12]), [1.0, 1.0, 0.1])])
+    log = simulate(robot, path, NoPreview(), scene=wall, q0=q0, duration=0.5, progress=False)
+    np.testing.assert_array_equal(log.clearance_non_ee, log.link_clearance[:, :5].min(axis=1))
+    assert np.all(log.clearance <= log.clearance_non_ee)

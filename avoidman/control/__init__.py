@@ -1,9 +1,13 @@
-"""Controllers of the arm's shape: no preview, single and multiple preview, path planning, the oracle."""
+"""Controllers: no preview, single and multiple preview, path planning, the oracle, and the local
+baselines (closest point, QP with velocity dampers)."""
 
 from .base import Command, ControlContext, Controller, LoopState
+from .closest_point import ClosestPoint
+from .contacts import Contacts, arm_contacts
 from .law import shape_error, tracking_law
 from .planning import OraclePlanning, PathPlanning, Plan
 from .preview import MultiplePreview, NoPreview, SinglePreview
+from .qp_damper import QPDamper
 from .registry import (
     controller_class,
     controller_names,
@@ -13,7 +17,9 @@ from .registry import (
 )
 
 __all__ = [
+    "ClosestPoint",
     "Command",
+    "Contacts",
     "ControlContext",
     "Controller",
     "LoopState",
@@ -22,7 +28,9 @@ __all__ = [
     "OraclePlanning",
     "PathPlanning",
     "Plan",
+    "QPDamper",
     "SinglePreview",
+    "arm_contacts",
     "controller_class",
     "controller_names",
     "controller_parameters",

@@ -60,8 +60,9 @@ class SimulationLog:
         rounding).
         clearance: (S,) min over the links of the exact signed distance D_i of the link segment
         to the world (negative: the depth of the deepest point; +inf without a scene).
-        clearance_non_ee: (S,) the same over links 1 .. n − 1 (the EE's link rides close to the
-        surface by design). link_clearance: (S, n) every D_i.
+        clearance_non_ee: (S,) the same over the links that do not end at the EE point (the
+        EE's link rides close to the surface by design; links 1 .. n − 1 of a planar arm, 1 .. 5
+        of the PA10, whose link 7 has length 0). link_clearance: (S, n) every D_i.
         visible_objects: (S,) how many objects the controller's camera saw.
         collisions: every :class:`CollisionEvent`.
         future: per step, the future optimal shapes the controller aimed at (may be empty).

@@ -181,6 +181,7 @@ def simulate(
         # exact distance of every link segment (docs/theory.md §10); a collision is D_i <= 0
         clearance = world.link_distances(tips).distance if world is not None else no_scene
         hits = world.collisions(tips) if clearance.min() <= 0.0 else []
+        not_ee = np.linalg.norm(tips[1:] - tips[-1], axis=1) > 1e-9  # links not ending at the EE
         for hit in hits:
             collisions.append(
                 CollisionEvent(t, hit.link, hit.fraction, hit.position, hit.object_name, hit.depth)
@@ -203,7 +204,7 @@ def simulate(
             ("saturated", saturated),
             ("collided", bool(hits)),
             ("clearance", float(clearance.min())),
-            ("clearance_non_ee", float(clearance[:-1].min(initial=np.inf))),
+            ("clearance_non_ee", float(clearance[not_ee].min(initial=np.inf))),
             ("link_clearance", clearance),
             ("null_leak", leak),
             ("visible_objects", 0 if window.scene is None else len(window.scene.objects)),
