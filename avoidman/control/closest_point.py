@@ -36,7 +36,7 @@ class ClosestPoint(Controller):
 
     Maciejewski and Klein (1985): every period, the critical point :math:`x_c` is the point of
     the arm nearest the objects the camera sees (``window.scene``; exact link distances,
-    docs/theory.md §10; the EE point itself is left to the EE task), at distance d with unit
+    docs/theory.md §10; the tool at the EE is left to the EE task), at distance d with unit
     normal n and linear Jacobian :math:`J_c`. Inside the influence distance :math:`d_0` it is
     given the escape velocity :math:`\dot x_c = v_{\max}\, \alpha(d)\, n` with
     :math:`\alpha(d) = \operatorname{clip}(1 - d / d_0, 0, 1)`, and the EE task keeps first
