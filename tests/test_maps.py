@@ -252,3 +252,30 @@ def test_map_command_amsip_needs_a_scenario(tmp_path):
                 str(tmp_path / "x.png"),
             ]
         )
+
+
+def test_both_engines_count_links_that_cross_the_object_between_sample_points():
+    # EE at (85, 215) cm beside planar_steps' overhang: some shapes cross it with a link between
+    # two of its sample points; each such link adds v_0 on both engines (docs/theory.md §10)
+    from avoidman import engine
+
+    scenario = am.load_scenario("planar_steps")
+    maps = {}
+    for name in ("numpy", "numba"):
+        with engine.use_engine(name):
+            maps[name] = am.distribution_map(
+                scenario.robot,
+                [0.85, 2.15],
+                index="amsip",
+                scene=scenario.scene,
+                step_deg=2.0,
+                branch="+",
+                progress=False,
+            )
+    np.testing.assert_array_equal(maps["numba"].reachable, maps["numpy"].reachable)
+    np.testing.assert_allclose(maps["numba"].values, maps["numpy"].values, rtol=1e-8, atol=1e-6)
+    reference = maps["numpy"]
+    colliding = np.argwhere(reference.reachable & (reference.terms["U"] <= -40000.0))
+    q = np.array([reference.configuration(int(i), int(j)) for i, j in colliding])
+    between = scenario.scene.link_collision_term(scenario.robot.tip_positions(q))
+    assert np.any(between < 0.0)

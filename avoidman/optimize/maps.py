@@ -459,15 +459,9 @@ def distribution_map(
     if cells_of is None:
 
         def cells_of(grid_part, sign):
-            points = _chain_points(lengths[:-2], grid_part)
-            tip, ok = planar_last_tip(points[:, -1, :], relative, tuple(lengths[-2:]), sign)
-            rows = np.flatnonzero(ok)
+            rows, chain = _cell_chain(lengths, grid_part, relative, sign)
             if rows.size == 0:
                 return rows, ()
-            chain = np.empty((rows.size, n + 1, 2))
-            chain[:, : n - 1] = points[rows]
-            chain[:, n - 1] = tip[rows]
-            chain[:, n] = relative
             return rows, evaluate(chain, base)
 
     starts = range(0, total, CHUNK)
@@ -546,9 +540,31 @@ def _compiled_cells(index, scene, options, length_unit, lengths, relative, base)
         rows = np.flatnonzero(ok)
         if index == "amsi":
             return rows, (values[rows],)
-        return rows, (values[rows], energy[rows], potential[rows])
+        # the kernel's U is the sample sum; links that cross an object between their sample
+        # points add their v_0 (docs/theory.md §10), from the same shapes in numpy
+        shaped, chain = _cell_chain(lengths, grid_part, relative, sign)
+        tips = np.empty((*chain.shape[:-1], 3))
+        tips[..., :2] = chain + base[:2]
+        tips[..., 2] = base[2]
+        term = np.zeros(len(grid_part))
+        term[shaped] = scene.link_collision_term(tips)
+        potential, values = potential[rows] + term[rows], values[rows] + gains[1] * term[rows]
+        return rows, (values, energy[rows], potential)
 
     return cells
+
+
+def _cell_chain(lengths, grid_part, relative, sign) -> tuple[np.ndarray, np.ndarray]:
+    """The reachable cells of a grid part and their chains (b, n + 1, 2), relative to the base."""
+    n = len(lengths)
+    points = _chain_points(lengths[:-2], grid_part)
+    tip, ok = planar_last_tip(points[:, -1, :], relative, tuple(lengths[-2:]), sign)
+    rows = np.flatnonzero(ok)
+    chain = np.empty((rows.size, n + 1, 2))
+    chain[:, : n - 1] = points[rows]
+    chain[:, n - 1] = tip[rows]
+    chain[:, n] = relative
+    return rows, chain
 
 
 def _evaluator(index: str, scene, options: dict, length_unit: float):
