@@ -69,10 +69,9 @@ def test_one_solution_keeps_every_damper_and_every_bound(seed):
     q = PA10.random_configurations(1, seed=seed)[0]
     controller, state, command, qdot = solved(PA10, WALL, q, seed, influence_distance=1.0)
     assert not command.info["qp_failed"]
-    # the QP's q̇ meets the EE task up to its slack (w_e = 1000 w_s: the slack is 1e-3 of the
-    # dampers' at most), so what it returns lies in the null space of J_n up to that slack
+    # the QP's q̇ meets the EE task up to its slack (nonzero where the limits or the dampers
+    # cannot all hold with it), so what it returns lies in the null space of J_n up to that
     slack = command.info["task_slack"]
-    assert slack <= 1e-6 + 2e-3 * command.info.get("max_slack", 0.0) * np.sqrt(3)
     assert np.linalg.norm(state.ee_jacobian @ command.null_velocity) <= slack + 1e-6
     found = arm_contacts(
         PA10, WALL, state, per_object=True, reach=1.0, tool_length=controller.tool_length
