@@ -120,3 +120,28 @@ def test_state_at_outside_the_loop_reads_the_path_through_the_window(pa10_case):
     np.testing.assert_allclose(state.target, path.position(0.5))
     np.testing.assert_allclose(state.target_velocity, path.velocity(0.5))
     assert state.kp == 3.0
+
+
+class Diagnostic(Controller):
+    """Reports a number every period, an array every other period, and a string."""
+
+    name = "diagnostic"
+
+    def command(self, t, q, window, state=None):
+        info = {"time_twice": 2.0 * t, "label": "plain"}
+        if round(t * 30) % 2 == 0:
+            info["pair"] = np.array([t, -t])
+        return Command(info=info)
+
+
+def test_the_controllers_diagnostics_are_logged_per_period(pa10_case, tmp_path):
+    robot, q0, path = pa10_case
+    log = simulate(robot, path, Diagnostic(), q0=q0, duration=0.5, progress=False)
+    np.testing.assert_allclose(log.info_time_twice, 2.0 * log.t)
+    assert log.info_pair.shape == (log.steps, 2)
+    even = np.round(log.t * 30) % 2 == 0
+    np.testing.assert_allclose(log.info_pair[even, 0], log.t[even])
+    assert np.all(np.isnan(log.info_pair[~even]))
+    assert "info_label" not in log.arrays and log.info[0]["label"] == "plain"
+    saved = np.load(log.save(tmp_path) / "log.npz")
+    np.testing.assert_allclose(saved["info_time_twice"], 2.0 * log.t)

@@ -66,6 +66,9 @@ class SimulationLog:
         visible_objects: (S,) how many objects the controller's camera saw.
         collisions: every :class:`CollisionEvent`.
         future: per step, the future optimal shapes the controller aimed at (may be empty).
+        info: per step, the controller's diagnostics (``Command.info``); its numeric entries
+        are also arrays ``info_<key>`` (NaN where a step did not report the key), written to
+        ``log.npz`` with the others.
     """
 
     arrays: dict[str, np.ndarray]
@@ -75,6 +78,7 @@ class SimulationLog:
     dt: float
     wall_time_s: float
     future: list[list[np.ndarray]] = field(default_factory=list, repr=False)
+    info: list[dict] = field(default_factory=list, repr=False)
 
     def __getattr__(self, name: str):
         arrays = self.__dict__.get("arrays", {})
@@ -127,6 +131,28 @@ class SimulationLog:
         np.savez_compressed(directory / "log.npz", **self.arrays)
         (directory / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
         return directory
+
+
+def info_arrays(infos: list[dict]) -> dict[str, np.ndarray]:
+    """The numeric entries of per-step diagnostics as arrays ``info_<key>``, (steps, ...).
+
+    A key becomes an array when every value it takes is a number, a bool or an array of one
+    shape; steps that do not report it get NaN. Other entries (strings, ragged values) stay in
+    :attr:`SimulationLog.info` only.
+    """
+    keys = dict.fromkeys(key for info in infos for key in info)
+    arrays = {}
+    for key in keys:
+        values = [info.get(key) for info in infos]
+        present = [np.asarray(v) for v in values if v is not None]
+        shapes = {v.shape for v in present}
+        if len(shapes) != 1 or not all(v.dtype.kind in "biuf" for v in present):
+            continue
+        blank = np.full(present[0].shape, np.nan)
+        arrays[f"info_{key}"] = np.array(
+            [blank if v is None else np.asarray(v, dtype=float) for v in values]
+        )
+    return arrays
 
 
 def _finite_or_none(value) -> float | None:

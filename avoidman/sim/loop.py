@@ -20,7 +20,7 @@ from ..control.limits import (
 from ..errors import InputError, UnreachableError
 from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
-from .log import ARRAYS, CollisionEvent, SimulationLog
+from .log import ARRAYS, CollisionEvent, SimulationLog, info_arrays
 from .window import PreviewWindow
 
 #: The video rate the method was designed for.
@@ -164,6 +164,7 @@ def simulate(
     no_scene = np.full(robot.n, np.inf)
     collisions: list[CollisionEvent] = []
     future: list[list[np.ndarray]] = []
+    infos: list[dict] = []
     started = time.perf_counter()
     bar = tqdm(range(steps), desc=controller.name, unit="step", disable=not progress, leave=False)
     for k in bar:
@@ -189,6 +190,7 @@ def simulate(
         state = LoopState.from_kinematics(robot, q, tips, jacobians, target, path.velocity(t), kp)
         command = controller.command(t, q, window, state)
         future.append(command.future_shapes)
+        infos.append(dict(command.info))
         q_next, qdot, leak, saturated = _integrate(robot, q, path, t, dt, command, kp, substeps)
         for name, value in (
             ("t", t),
@@ -217,6 +219,7 @@ def simulate(
             break
     bar.close()
     arrays = {name: np.asarray(values) for name, values in record.items()}
+    arrays.update(info_arrays(infos))
     return SimulationLog(
         arrays,
         collisions,
@@ -225,6 +228,7 @@ def simulate(
         dt,
         time.perf_counter() - started,
         future,
+        infos,
     )
 
 
