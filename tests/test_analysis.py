@@ -8,11 +8,6 @@ import pytest
 import avoidman as am
 
 
-@pytest.fixture(scope="module")
-def pa10():
-    return am.load_robot("pa10", load_geometry=False)
-
-
 def test_pa10_links_on_axes_and_at_the_ee_have_no_avoidance(pa10):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", am.SingularityWarning)

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-import avoidman as am
 from avoidman.control import Command, Controller, LoopState, NoPreview
 from avoidman.control.law import resolve_task
 from avoidman.sim.loop import simulate
@@ -11,8 +10,8 @@ from avoidman.sim.paths import Polyline
 
 
 @pytest.fixture(scope="module")
-def pa10_case():
-    robot = am.load_robot("pa10", load_geometry=False)
+def pa10_case(pa10):
+    robot = pa10
     q0 = np.array([0.3, 0.6, 0.2, 1.2, 0.1, 0.8, 0.0])
     start = robot.ee_position(q0)
     path = Polyline(np.array([start, start + np.array([0.0, 0.1, -0.05])]), speed=0.05)

@@ -20,16 +20,14 @@ from avoidman.scene import Box, Scene
 from avoidman.sim.loop import simulate
 from avoidman.sim.window import PreviewWindow
 
-STEPS = am.load_scenario("planar_steps")
-PA10 = am.load_robot("pa10", load_geometry=False)
 WALL = Scene(Box([0.45, 0.0, 0.45], [0.1, 1.0, 0.9]))
 
 
-def pa10_state(seed):
-    q = PA10.random_configurations(1, seed=seed)[0]
+def pa10_state(pa10, seed):
+    q = pa10.random_configurations(1, seed=seed)[0]
     rng = np.random.default_rng(seed)
-    target = PA10.ee_position(q) + rng.normal(scale=0.01, size=3)
-    return q, LoopState.compute(PA10, q, target, rng.normal(scale=0.05, size=3))
+    target = pa10.ee_position(q) + rng.normal(scale=0.01, size=3)
+    return q, LoopState.compute(pa10, q, target, rng.normal(scale=0.05, size=3))
 
 
 def controller_for(robot, scene, **params):
@@ -47,9 +45,9 @@ class Window:
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6))
-def test_the_escape_velocity_lies_in_the_null_space_of_the_ee_task(seed):
-    q, state = pa10_state(seed)
-    controller = controller_for(PA10, WALL, influence_distance=2.0)
+def test_the_escape_velocity_lies_in_the_null_space_of_the_ee_task(pa10, seed):
+    q, state = pa10_state(pa10, seed)
+    controller = controller_for(pa10, WALL, influence_distance=2.0)
     command = controller.command(0.0, q, Window(WALL), state)
     v = command.null_velocity
     assert v is not None and np.linalg.norm(v) > 0
@@ -59,13 +57,13 @@ def test_the_escape_velocity_lies_in_the_null_space_of_the_ee_task(seed):
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6))
-def test_the_critical_point_moves_as_maciejewski_and_klein_prescribe(seed):
+def test_the_critical_point_moves_as_maciejewski_and_klein_prescribe(pa10, seed):
     # Undamped and with J_c L_n of full row rank: J_c q̇ = J_c J_n⁺ ẋ + α (ẋ_c − J_c J_n⁺ ẋ).
-    q, state = pa10_state(seed)
+    q, state = pa10_state(pa10, seed)
     controller = controller_for(
-        PA10, WALL, influence_distance=2.0, damping=1e-12, compensation="full"
+        pa10, WALL, influence_distance=2.0, damping=1e-12, compensation="full"
     )
-    contacts = arm_contacts(PA10, WALL, state, reach=2.0, tool_length=controller.tool_length)
+    contacts = arm_contacts(pa10, WALL, state, reach=2.0, tool_length=controller.tool_length)
     c = int(np.argmin(contacts.distance))
     jc, normal = contacts.jacobian[c], contacts.normal[c]
     ee_pinv = np.linalg.pinv(state.ee_jacobian)
@@ -80,23 +78,23 @@ def test_the_critical_point_moves_as_maciejewski_and_klein_prescribe(seed):
     np.testing.assert_allclose(jc @ qdot, task_motion + alpha * (escape - task_motion), atol=1e-8)
 
 
-def test_no_command_outside_the_influence_distance_or_without_a_visible_object():
-    q, state = pa10_state(1)
+def test_no_command_outside_the_influence_distance_or_without_a_visible_object(pa10):
+    q, state = pa10_state(pa10, 1)
     far = Scene(Box([5.0, 5.0, 5.0], [0.1, 0.1, 0.1]))
-    controller = controller_for(PA10, far, influence_distance=0.3)
+    controller = controller_for(pa10, far, influence_distance=0.3)
     assert controller.command(0.0, q, Window(far), state).null_velocity is None
     assert controller.command(0.0, q, Window(None), state).null_velocity is None
     # it reads the window's scene, not the context's: the context here has none
-    near = controller_for(PA10, None, influence_distance=20.0)
+    near = controller_for(pa10, None, influence_distance=20.0)
     assert near.command(0.0, q, Window(far), state).null_velocity is not None
 
 
-def test_the_normal_form_realizes_the_normal_speed():
-    q, state = pa10_state(3)
+def test_the_normal_form_realizes_the_normal_speed(pa10):
+    q, state = pa10_state(pa10, 3)
     controller = controller_for(
-        PA10, WALL, influence_distance=2.0, damping=1e-12, compensation="normal"
+        pa10, WALL, influence_distance=2.0, damping=1e-12, compensation="normal"
     )
-    contacts = arm_contacts(PA10, WALL, state, reach=2.0, tool_length=controller.tool_length)
+    contacts = arm_contacts(pa10, WALL, state, reach=2.0, tool_length=controller.tool_length)
     c = int(np.argmin(contacts.distance))
     ee_pinv = np.linalg.pinv(state.ee_jacobian)
     v = controller.command(0.0, q, Window(WALL), state).null_velocity
@@ -115,21 +113,25 @@ def test_damped_inverse_is_the_pseudo_inverse_without_damping():
     )
 
 
-def test_planar_steps_passes_the_lip_where_the_minimum_norm_solution_collides():
+def test_planar_steps_passes_the_lip_where_the_minimum_norm_solution_collides(planar_steps):
     # no preview: link 4 enters the recess lip at 12.0 s; the closest point keeps clear
     hints = {"rate": 30}
     q0 = am.sim.initial_configuration(
-        STEPS.robot, STEPS.path.position(0.0), STEPS.scene, STEPS.index_kwargs, 0
+        planar_steps.robot,
+        planar_steps.path.position(0.0),
+        planar_steps.scene,
+        planar_steps.index_kwargs,
+        0,
     )
     runs = {}
     for name in ("none", "closest"):
         runs[name] = simulate(
-            STEPS.robot,
-            STEPS.path,
+            planar_steps.robot,
+            planar_steps.path,
             make_controller(name, hints),
-            scene=STEPS.scene,
+            scene=planar_steps.scene,
             q0=q0,
-            index_kwargs=STEPS.index_kwargs,
+            index_kwargs=planar_steps.index_kwargs,
             duration=16.0,
             progress=False,
         )
@@ -157,10 +159,10 @@ def test_registered_and_bad_gains_are_refused():
         ClosestPoint(compensation="half")
 
 
-def test_runs_on_the_pa10_along_a_wall_with_its_window():
-    q0, path, wall = pa10_under_a_wall(PA10)
+def test_runs_on_the_pa10_along_a_wall_with_its_window(pa10):
+    q0, path, wall = pa10_under_a_wall(pa10)
     log = simulate(
-        PA10,
+        pa10,
         path,
         ClosestPoint(),
         scene=wall,

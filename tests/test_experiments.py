@@ -9,7 +9,6 @@ import pytest
 
 from avoidman.cli.simulate import controller_hints
 from avoidman.control import make_controller
-from avoidman.scenario import load_scenario
 from avoidman.scene import Polygon
 from avoidman.sim.loop import simulate
 
@@ -22,8 +21,8 @@ import preview_study  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def pa10_log():
-    scenario = load_scenario("pa10_corner")
+def pa10_log(pa10_corner):
+    scenario = pa10_corner
     return simulate(
         scenario.robot,
         scenario.path,

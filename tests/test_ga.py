@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import avoidman as am
 from avoidman import indices
 from avoidman.errors import ResourceLimitError
 from avoidman.optimize.ga import GAResult, OneStepGA, local_search
@@ -15,16 +14,6 @@ from avoidman.scene import Polygon, Scene
 
 TARGET = np.array([1.0, 1.0])  # (100, 100) cm
 CM = {"length_unit": 0.01}
-
-
-@pytest.fixture(scope="module")
-def planar4():
-    return am.load_robot("planar", lengths=[1.0, 1.0, 1.0, 1.0])
-
-
-@pytest.fixture(scope="module")
-def pa10():
-    return am.load_robot("pa10")
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,6 @@ import avoidman as am
 from avoidman import indices as ix
 
 RNG = np.random.default_rng(5)
-LENGTHS = [0.6, 0.9, 0.5, 0.8, 0.7]
-
-
-@pytest.fixture(scope="module")
-def planar5():
-    return am.load_robot("planar", lengths=LENGTHS, load_geometry=False)
 
 
 def reference_measures(sigma, threshold=1e-8):
@@ -27,7 +21,7 @@ def reference_measures(sigma, threshold=1e-8):
 
 def test_amsi_is_the_weighted_sum_of_link_measures(planar5):
     q = RNG.uniform(-np.pi, np.pi, (25, 5))
-    sigma = reference_singular_values(planar_jacobians(LENGTHS, q))
+    sigma = reference_singular_values(planar_jacobians(planar5.planar_lengths, q))
     weights = np.array([0.5, 1.0, 2.0, 0.25])
     expected = reference_measures(sigma)[:, :4] @ weights
     np.testing.assert_allclose(ix.amsi(planar5, q, weights=weights), expected, rtol=1e-9)
@@ -38,14 +32,14 @@ def test_amsi_is_the_weighted_sum_of_link_measures(planar5):
 
 def test_singular_value_sum_is_the_sum_of_non_zero_singular_values(planar5):
     q = RNG.uniform(-np.pi, np.pi, (25, 5))
-    sigma = reference_singular_values(planar_jacobians(LENGTHS, q))
+    sigma = reference_singular_values(planar_jacobians(planar5.planar_lengths, q))
     expected = np.where(sigma > 1e-8, sigma, 0.0)[:, :4].sum(axis=(1, 2))
     np.testing.assert_allclose(ix.singular_value_sum(planar5, q), expected, rtol=1e-9)
 
 
 def test_length_unit_rescales_singular_values_and_areas(planar5):
     q = RNG.uniform(-np.pi, np.pi, (10, 5))
-    sigma = reference_singular_values(planar_jacobians(LENGTHS, q)) / 0.01
+    sigma = reference_singular_values(planar_jacobians(planar5.planar_lengths, q)) / 0.01
     np.testing.assert_allclose(
         ix.amsi(planar5, q, length_unit=0.01), reference_measures(sigma)[:, :4].sum(1), rtol=1e-9
     )
@@ -66,7 +60,7 @@ def test_single_configuration_gives_a_scalar_equal_to_the_batch_entry(planar5):
 
 def test_amsi_is_zero_where_the_target_is_missed(planar5):
     q = RNG.uniform(-np.pi, np.pi, (6, 5))
-    ee = planar_tips(LENGTHS, q)[:, -1]
+    ee = planar_tips(planar5.planar_lengths, q)[:, -1]
     target = ee[0]
     values = ix.amsi(planar5, q, target=target)
     assert values[0] == pytest.approx(ix.amsi(planar5, q[0]))
@@ -78,7 +72,7 @@ def test_amsi_is_zero_where_the_target_is_missed(planar5):
 
 def test_from_jacobians_matches_and_honours_the_reached_mask(planar5):
     q = RNG.uniform(-np.pi, np.pi, (6, 5))
-    jacobians = planar_jacobians(LENGTHS, q)
+    jacobians = planar_jacobians(planar5.planar_lengths, q)
     reached = np.array([True, False, True, True, False, True])
     np.testing.assert_allclose(
         ix.amsi_from_jacobians(jacobians, reached=reached),

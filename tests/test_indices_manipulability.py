@@ -1,23 +1,14 @@
 """Classical manipulability w_i = √det(J_i J_iᵀ) and its ellipsoids."""
 
 import numpy as np
-import pytest
 from planar_reference import planar_jacobians
 
-import avoidman as am
 from avoidman import indices as ix
-
-LENGTHS = [0.6, 0.9, 0.5, 0.8, 0.7]
-
-
-@pytest.fixture(scope="module")
-def planar5():
-    return am.load_robot("planar", lengths=LENGTHS, load_geometry=False)
 
 
 def test_manipulability_is_the_root_of_the_gram_determinant(planar5):
     q = np.random.default_rng(2).uniform(-np.pi, np.pi, (30, 5))
-    jac = planar_jacobians(LENGTHS, q)
+    jac = planar_jacobians(planar5.planar_lengths, q)
     expected = np.sqrt(np.abs(np.linalg.det(jac @ np.swapaxes(jac, -1, -2))))
     w = ix.manipulability(planar5, q)
     assert w.shape == (30, 5)
@@ -29,7 +20,7 @@ def test_manipulability_is_the_root_of_the_gram_determinant(planar5):
 
 def test_manipulability_ellipsoids_have_the_jacobian_singular_values(planar5):
     q = np.array([0.3, -0.7, 1.1, 0.4, -0.2])
-    jac = planar_jacobians(LENGTHS, q)
+    jac = planar_jacobians(planar5.planar_lengths, q)
     ellipsoids = ix.manipulability_ellipsoids(planar5, q, length_unit=0.01)
     assert ellipsoids.kind.tolist() == ["partial"] + ["complete"] * 4
     for i in range(5):

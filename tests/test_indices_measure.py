@@ -20,16 +20,6 @@ def reference_singular_values(jacobians):
     return out
 
 
-@pytest.fixture(scope="module")
-def planar4():
-    return am.load_robot("planar", lengths=[1.0, 1.0, 1.0, 1.0], load_geometry=False)
-
-
-@pytest.fixture(scope="module")
-def planar5():
-    return am.load_robot("planar", lengths=[0.6, 0.9, 0.5, 0.8, 0.7], load_geometry=False)
-
-
 def test_link_measures_are_ellipse_areas_and_segment_lengths(planar5):
     q = RNG.uniform(-np.pi, np.pi, (40, 5))
     sigma = reference_singular_values(planar_jacobians(planar5.planar_lengths, q))

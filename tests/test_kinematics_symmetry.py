@@ -1,15 +1,9 @@
 """Configurations of one shape (avoidman.kinematics.symmetry)."""
 
 import numpy as np
-import pytest
 
 import avoidman as am
 from avoidman.kinematics.symmetry import shape_symmetries
-
-
-@pytest.fixture(scope="module")
-def pa10():
-    return am.load_robot("pa10")
 
 
 def test_the_pa10_has_shoulder_elbow_and_wrist_flips_and_a_free_last_joint(pa10):

@@ -11,16 +11,6 @@ from avoidman.optimize.parametrization import Parametrization
 from avoidman.optimize.planar_ik import planar_ik, wrap_angle
 
 
-@pytest.fixture(scope="module")
-def planar4():
-    return am.load_robot("planar", lengths=[1.0, 1.0, 1.0, 1.0])
-
-
-@pytest.fixture(scope="module")
-def pa10():
-    return am.load_robot("pa10")
-
-
 def _reachable_pa10_cases(robot, count, seed):
     """Targets taken from random configurations' EE, with those configurations' free joints."""
     q = robot.random_configurations(count, seed=seed)

@@ -13,8 +13,8 @@ CM = {"length_unit": 0.01}
 
 
 @pytest.fixture(scope="module")
-def pa10_case():
-    scenario = am.load_scenario("pa10_corner")
+def pa10_case(pa10_corner):
+    scenario = pa10_corner
     path = Polyline([[-0.8, -0.5, 0.6], [-0.8, -0.35, 0.6]], 0.05)  # its first 3 s
     context = ControlContext(
         scenario.robot, scenario.scene, scenario.index_kwargs, 1 / 30, 0, None, path

@@ -18,22 +18,17 @@ from avoidman.viz.plots import (
 )
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return am.load_robot("planar", lengths=[1, 1, 1, 1], load_geometry=False)
-
-
 def test_figures_draw_on_an_agg_canvas():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     assert isinstance(new_figure().canvas, FigureCanvasAgg)
 
 
-def test_arm_has_one_filled_ellipse_for_the_complete_link_and_segments_for_partial_ones(robot):
+def test_arm_has_one_filled_ellipse_for_the_complete_link_and_segments_for_partial_ones(planar4):
     q = np.deg2rad([41.0, 105.0, 145.9, 113.6])
     figure = new_figure()
     ax = figure.add_subplot()
-    analysis = draw_planar_arm(ax, robot, q, length_unit=0.01, ellipse_scale=0.5)
+    analysis = draw_planar_arm(ax, planar4, q, length_unit=0.01, ellipse_scale=0.5)
     assert analysis.kind.tolist() == ["partial", "complete", "partial", "none"]
     ellipses = [p for p in ax.patches if isinstance(p, Ellipse)]
     assert len(ellipses) == 1
@@ -57,8 +52,8 @@ def test_arm_has_one_filled_ellipse_for_the_complete_link_and_segments_for_parti
         np.testing.assert_allclose([np.mean(x), np.mean(y)], analysis.tips[link, :2] / 0.01)
 
 
-def test_map_plot_marks_the_peaks_and_saves_a_png(robot, tmp_path):
-    dmap = distribution_map(robot, [1.0, 1.0], "amsi", step_deg=6.0, progress=False)
+def test_map_plot_marks_the_peaks_and_saves_a_png(planar4, tmp_path):
+    dmap = distribution_map(planar4, [1.0, 1.0], "amsi", step_deg=6.0, progress=False)
     figure = new_figure()
     ax = figure.add_subplot()
     peaks = plot_map(ax, dmap, peaks=3)
@@ -73,10 +68,12 @@ def test_map_plot_marks_the_peaks_and_saves_a_png(robot, tmp_path):
     assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_scene_and_amsip_map_draw(robot, tmp_path):
+def test_scene_and_amsip_map_draw(planar4, tmp_path):
     block = Polygon([[0.9, 0.63], [1.6, 0.63], [1.6, 1.2], [0.9, 1.2]])
     scene = Scene(block, PotentialShells(0.05))
-    dmap = distribution_map(robot, [1.2, 0.5], "amsip", scene=scene, step_deg=10.0, progress=False)
+    dmap = distribution_map(
+        planar4, [1.2, 0.5], "amsip", scene=scene, step_deg=10.0, progress=False
+    )
     figure = new_figure()
     left, right = figure.subplots(1, 2)
     plot_map(left, dmap, peaks=0)
@@ -85,12 +82,12 @@ def test_scene_and_amsip_map_draw(robot, tmp_path):
     save_figure(figure, tmp_path / "scene.png")
 
 
-def test_bad_drawing_inputs_give_clear_errors(robot):
+def test_bad_drawing_inputs_give_clear_errors(planar4):
     ax = new_figure().add_subplot()
     with pytest.raises(ValueError, match="one configuration"):
-        draw_planar_arm(ax, robot, np.zeros((2, 4)))
+        draw_planar_arm(ax, planar4, np.zeros((2, 4)))
     with pytest.raises(ValueError, match="ellipse_scale"):
-        draw_planar_arm(ax, robot, np.zeros(4) + 0.3, ellipse_scale=-1)
-    analysis = am.analyze(robot, np.zeros(4) + 0.3)
+        draw_planar_arm(ax, planar4, np.zeros(4) + 0.3, ellipse_scale=-1)
+    analysis = am.analyze(planar4, np.zeros(4) + 0.3)
     with pytest.raises(ValueError, match="another configuration"):
-        draw_planar_arm(ax, robot, np.zeros(4) + 0.4, analysis=analysis)
+        draw_planar_arm(ax, planar4, np.zeros(4) + 0.4, analysis=analysis)

@@ -68,7 +68,7 @@ def _random_pa10_q(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def pa10() -> pin.Model:
+def pa10_model() -> pin.Model:
     return pin.buildModelFromUrdf(str(ROBOTS / "pa10.urdf"))
 
 
@@ -110,47 +110,47 @@ def test_bundled_planar_ee_matches_closed_form(name: str) -> None:
 # --- PA10 -----------------------------------------------------------------------------------
 
 
-def test_pa10_loads_with_seven_revolute_joints(pa10: pin.Model) -> None:
-    assert list(pa10.names)[1:] == PA10_JOINTS
-    assert pa10.nq == 7
-    assert pa10.nv == 7
-    assert pa10.existFrame("ee")
-    for k in range(1, pa10.njoints):
-        assert pa10.joints[k].shortname().startswith("JointModelR"), pa10.names[k]
+def test_pa10_loads_with_seven_revolute_joints(pa10_model: pin.Model) -> None:
+    assert list(pa10_model.names)[1:] == PA10_JOINTS
+    assert pa10_model.nq == 7
+    assert pa10_model.nv == 7
+    assert pa10_model.existFrame("ee")
+    for k in range(1, pa10_model.njoints):
+        assert pa10_model.joints[k].shortname().startswith("JointModelR"), pa10_model.names[k]
 
 
-def test_pa10_limits_match_reference_table(pa10: pin.Model) -> None:
+def test_pa10_limits_match_reference_table(pa10_model: pin.Model) -> None:
     upper = np.radians([PA10_POSITION_LIMIT_DEG[j] for j in PA10_JOINTS])
     velocity = np.radians([PA10_VELOCITY_LIMIT_DEG[j] for j in PA10_JOINTS])
-    np.testing.assert_allclose(pa10.upperPositionLimit, upper, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(pa10.lowerPositionLimit, -upper, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(pa10.velocityLimit, velocity, rtol=0, atol=1e-9)
-    assert np.all(pa10.effortLimit > 0)
+    np.testing.assert_allclose(pa10_model.upperPositionLimit, upper, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(pa10_model.lowerPositionLimit, -upper, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(pa10_model.velocityLimit, velocity, rtol=0, atol=1e-9)
+    assert np.all(pa10_model.effortLimit > 0)
 
 
-def test_pa10_points_straight_up_at_zero(pa10: pin.Model) -> None:
-    ee = _frame_positions(pa10, np.zeros(7), ["ee"])[0]
+def test_pa10_points_straight_up_at_zero(pa10_model: pin.Model) -> None:
+    ee = _frame_positions(pa10_model, np.zeros(7), ["ee"])[0]
     np.testing.assert_allclose(ee, [0.0, 0.0, 1.317], atol=1e-12)
-    joints = _joint_positions(pa10, np.zeros(7))
+    joints = _joint_positions(pa10_model, np.zeros(7))
     np.testing.assert_allclose(joints["E1"], [0.0, 0.0, 0.767], atol=1e-12)
     np.testing.assert_allclose(joints["W1"], [0.0, 0.0, 1.247], atol=1e-12)
 
 
-def test_pa10_shoulder_joints_sit_at_shoulder_point(pa10: pin.Model) -> None:
+def test_pa10_shoulder_joints_sit_at_shoulder_point(pa10_model: pin.Model) -> None:
     rng = np.random.default_rng(1)
     for _ in range(20):
-        joints = _joint_positions(pa10, _random_pa10_q(pa10, rng))
+        joints = _joint_positions(pa10_model, _random_pa10_q(pa10_model, rng))
         np.testing.assert_allclose(joints["S1"], np.zeros(3), atol=1e-12)
         np.testing.assert_allclose(joints["S2"], SHOULDER, atol=1e-12)
         np.testing.assert_allclose(joints["S3"], SHOULDER, atol=1e-12)
 
 
-def test_pa10_segment_lengths_are_invariant(pa10: pin.Model) -> None:
+def test_pa10_segment_lengths_are_invariant(pa10_model: pin.Model) -> None:
     rng = np.random.default_rng(2)
     for _ in range(20):
-        q = _random_pa10_q(pa10, rng)
-        joints = _joint_positions(pa10, q)
-        ee = _frame_positions(pa10, q, ["ee"])[0]
+        q = _random_pa10_q(pa10_model, rng)
+        joints = _joint_positions(pa10_model, q)
+        ee = _frame_positions(pa10_model, q, ["ee"])[0]
         np.testing.assert_allclose(joints["E2"], joints["E1"], atol=1e-12)
         np.testing.assert_allclose(joints["W2"], ee, atol=1e-12)
         assert np.linalg.norm(joints["E1"] - joints["S2"]) == pytest.approx(0.45, abs=1e-12)

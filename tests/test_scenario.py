@@ -16,16 +16,6 @@ BUNDLED = ("pa10_corner", "pa10_moving", "planar_moving", "planar_popup", "plana
 CORNERS_CM = [[10, 140], [85, 140], [85, 215], [160, 215], [160, 140], [235, 140]]
 
 
-@pytest.fixture(scope="module")
-def steps():
-    return load_scenario("planar_steps")
-
-
-@pytest.fixture(scope="module")
-def corner():
-    return load_scenario("pa10_corner")
-
-
 # ----------------------------------------------------------------------------- bundled files
 
 
@@ -50,33 +40,35 @@ def test_scenario_files_ship_inside_the_package():
         assert "Schema" in text
 
 
-def test_loading_by_path_equals_loading_by_name(steps):
-    again = load_scenario(steps.source)
-    np.testing.assert_array_equal(again.path.points, steps.path.points)
-    assert again.name == steps.name
+def test_loading_by_path_equals_loading_by_name(planar_steps):
+    again = load_scenario(planar_steps.source)
+    np.testing.assert_array_equal(again.path.points, planar_steps.path.points)
+    assert again.name == planar_steps.name
 
 
-def test_planar_steps_is_the_4_link_arm_with_100_cm_links(steps):
-    assert steps.robot.n == 4 and steps.robot.m == 2 and steps.robot.task == "xy"
-    np.testing.assert_array_equal(steps.robot.planar_lengths, [1.0, 1.0, 1.0, 1.0])
-    assert steps.length_unit == 0.01 and steps.unit_name == "cm"
-    assert steps.index_kwargs == {"length_unit": 0.01}
+def test_planar_steps_is_the_4_link_arm_with_100_cm_links(planar_steps):
+    assert (
+        planar_steps.robot.n == 4 and planar_steps.robot.m == 2 and planar_steps.robot.task == "xy"
+    )
+    np.testing.assert_array_equal(planar_steps.robot.planar_lengths, [1.0, 1.0, 1.0, 1.0])
+    assert planar_steps.length_unit == 0.01 and planar_steps.unit_name == "cm"
+    assert planar_steps.index_kwargs == {"length_unit": 0.01}
 
 
-def test_planar_steps_path_is_five_75_cm_segments_from_a_to_f_in_50_s(steps):
-    path = steps.path
+def test_planar_steps_path_is_five_75_cm_segments_from_a_to_f_in_50_s(planar_steps):
+    path = planar_steps.path
     assert isinstance(path, Polyline)
-    np.testing.assert_allclose(steps.to_file_units(path.points), CORNERS_CM, atol=1e-12)
-    np.testing.assert_allclose(steps.to_file_units(path.segment_lengths), 75.0, atol=1e-12)
-    np.testing.assert_allclose(steps.to_file_units(path.start), [10, 140], atol=1e-12)
-    np.testing.assert_allclose(steps.to_file_units(path.end), [235, 140], atol=1e-12)
-    assert steps.to_file_units(path.speed) == pytest.approx(7.5)
-    assert path.duration == pytest.approx(50.0) and steps.duration == 50.0
+    np.testing.assert_allclose(planar_steps.to_file_units(path.points), CORNERS_CM, atol=1e-12)
+    np.testing.assert_allclose(planar_steps.to_file_units(path.segment_lengths), 75.0, atol=1e-12)
+    np.testing.assert_allclose(planar_steps.to_file_units(path.start), [10, 140], atol=1e-12)
+    np.testing.assert_allclose(planar_steps.to_file_units(path.end), [235, 140], atol=1e-12)
+    assert planar_steps.to_file_units(path.speed) == pytest.approx(7.5)
+    assert path.duration == pytest.approx(50.0) and planar_steps.duration == 50.0
     np.testing.assert_allclose(path.corner_times, [0, 10, 20, 30, 40, 50], atol=1e-9)
 
 
-def test_planar_steps_object_is_a_simple_polygon_with_right_angle_corners(steps):
-    (obj,) = steps.scene.objects
+def test_planar_steps_object_is_a_simple_polygon_with_right_angle_corners(planar_steps):
+    (obj,) = planar_steps.scene.objects
     assert isinstance(obj, Polygon)
     v = obj.vertices
     edges = np.roll(v, -1, axis=0) - v
@@ -84,63 +76,69 @@ def test_planar_steps_object_is_a_simple_polygon_with_right_angle_corners(steps)
     np.testing.assert_allclose(cosines, 0.0, atol=1e-12)  # every corner is a sharp 90 degrees
 
 
-def test_planar_steps_ee_runs_in_the_first_shell_never_inside(steps):
+def test_planar_steps_ee_runs_in_the_first_shell_never_inside(planar_steps):
     t = np.linspace(0.0, 50.0, 5001)
-    distance = steps.scene.signed_distance(steps.path.position(t))
+    distance = planar_steps.scene.signed_distance(planar_steps.path.position(t))
     assert distance.min() == pytest.approx(0.05)
     assert distance.max() == pytest.approx(0.05 * math.sqrt(2.0))
-    assert np.all(steps.scene.shells.layer(distance) == 1)
-    np.testing.assert_array_equal(steps.scene.shells.values, [-40000, -3000, -25, -5])
-    assert steps.scene.shells.thickness == pytest.approx(0.10)
+    assert np.all(planar_steps.scene.shells.layer(distance) == 1)
+    np.testing.assert_array_equal(planar_steps.scene.shells.values, [-40000, -3000, -25, -5])
+    assert planar_steps.scene.shells.thickness == pytest.approx(0.10)
 
 
-def test_planar_steps_has_collision_free_shapes_at_the_corners(steps):
+def test_planar_steps_has_collision_free_shapes_at_the_corners(planar_steps):
     angles = np.deg2rad(np.arange(0.0, 360.0, 4.0))
     free = np.stack(np.meshgrid(angles, angles, indexing="ij"), axis=-1).reshape(-1, 2)
     for label, t in zip("ACDF", [0.0, 20.0, 30.0, 50.0], strict=True):
         count = 0
         for branch in (1, -1):
-            q, ok = planar_ik(steps.robot.planar_lengths, free, steps.path.position(t), branch)
-            tips = steps.robot.tip_positions(np.where(ok[:, None], q, 0.0))
-            count += int(np.sum(ok & ~steps.scene.in_collision(tips)))
+            q, ok = planar_ik(
+                planar_steps.robot.planar_lengths, free, planar_steps.path.position(t), branch
+            )
+            tips = planar_steps.robot.tip_positions(np.where(ok[:, None], q, 0.0))
+            count += int(np.sum(ok & ~planar_steps.scene.in_collision(tips)))
         assert count > 50, f"only {count} collision-free shapes at {label}"
 
 
-def test_planar_steps_controller_hints_are_the_published_preview_settings(steps):
-    hints = steps.controller
+def test_planar_steps_controller_hints_are_the_published_preview_settings(planar_steps):
+    hints = planar_steps.controller
     assert hints["single_horizon"] == 10.0
     assert hints["multiple_horizon"] == 5.0
     assert hints["weights"] == (0.3, 0.65, 0.05)
     assert hints["rate"] == 30.0
 
 
-def test_pa10_corner_uses_the_published_path(corner):
-    assert corner.robot.name == "pa10" and corner.robot.m == 3
-    assert isinstance(corner.path, PA10Path)
-    assert corner.duration == 36.0 and corner.length_unit == 1.0
-    np.testing.assert_allclose(corner.path.start, [-0.8, -0.5, 0.6])
-    np.testing.assert_allclose(corner.path.position(20.0), [-0.8, 0.5, 0.6])
-    np.testing.assert_allclose(corner.path.end, [0.0, 0.5, 0.6])
-    assert corner.index_kwargs == {"length_unit": 0.01}
+def test_pa10_corner_uses_the_published_path(pa10_corner):
+    assert pa10_corner.robot.name == "pa10" and pa10_corner.robot.m == 3
+    assert isinstance(pa10_corner.path, PA10Path)
+    assert pa10_corner.duration == 36.0 and pa10_corner.length_unit == 1.0
+    np.testing.assert_allclose(pa10_corner.path.start, [-0.8, -0.5, 0.6])
+    np.testing.assert_allclose(pa10_corner.path.position(20.0), [-0.8, 0.5, 0.6])
+    np.testing.assert_allclose(pa10_corner.path.end, [0.0, 0.5, 0.6])
+    assert pa10_corner.index_kwargs == {"length_unit": 0.01}
 
 
-def test_pa10_corner_wall_has_its_corner_at_the_path_corner(corner):
-    (wall,) = corner.scene.objects
+def test_pa10_corner_wall_has_its_corner_at_the_path_corner(pa10_corner):
+    (wall,) = pa10_corner.scene.objects
     assert isinstance(wall, Box)
     hi = wall.bounds[1]
-    np.testing.assert_allclose([hi[0], hi[1]], [-0.875, 0.575])  # the vertical edge at the corner
-    first_leg = corner.path.position(np.linspace(0.0, 20.0, 201))
+    np.testing.assert_allclose(
+        [hi[0], hi[1]], [-0.875, 0.575]
+    )  # the vertical edge at the pa10_corner
+    first_leg = pa10_corner.path.position(np.linspace(0.0, 20.0, 201))
     np.testing.assert_allclose(wall.signed_distance(first_leg), 0.075)  # along the face x = -0.875
-    corner_point = corner.path.position(20.0)
+    corner_point = pa10_corner.path.position(20.0)
     edge = np.array([hi[0], hi[1], corner_point[2]])
     assert np.linalg.norm(edge - corner_point) == pytest.approx(0.075 * math.sqrt(2))
-    second_leg = corner.path.position(np.linspace(20.0, 36.0, 161))
+    second_leg = pa10_corner.path.position(np.linspace(20.0, 36.0, 161))
     assert np.all(np.diff(wall.signed_distance(second_leg)) > 0)  # moving away from the wall
-    layers = corner.scene.shells.layer(wall.signed_distance(corner.path.position([0, 20, 21, 22])))
+    layers = pa10_corner.scene.shells.layer(
+        wall.signed_distance(pa10_corner.path.position([0, 20, 21, 22]))
+    )
     np.testing.assert_array_equal(layers, [2, 2, 3, 4])  # u_2 along the wall, free 2 s later
-    base = corner.robot.tip_positions(np.zeros(7))[0]
+    base = pa10_corner.robot.tip_positions(np.zeros(7))[0]
     assert wall.signed_distance(base) > 0.5
-    assert corner.scene.shells.thickness == 0.05
+    assert pa10_corner.scene.shells.thickness == 0.05
 
 
 # ----------------------------------------------------------------------------- names
@@ -652,7 +650,7 @@ def test_waypoint_motions_of_3d_objects_read_rotation_vectors_in_degrees(tmp_pat
     )
 
 
-def test_planar_popup_is_the_world_of_planar_steps_in_five_blocks(steps):
+def test_planar_popup_is_the_world_of_planar_steps_in_five_blocks(planar_steps):
     popup = load_scenario("planar_popup")
     assert not popup.scene.moving and popup.fov.radius == pytest.approx(0.4)
     assert [o.name for o in popup.scene.objects] == [
@@ -664,13 +662,13 @@ def test_planar_popup_is_the_world_of_planar_steps_in_five_blocks(steps):
     ]
     rng = np.random.default_rng(0)
     points = rng.uniform([-1.2, 1.0], [3.3, 2.8], (20000, 2))
-    mine, theirs = popup.scene.signed_distance(points), steps.scene.signed_distance(points)
+    mine, theirs = popup.scene.signed_distance(points), planar_steps.scene.signed_distance(points)
     np.testing.assert_array_equal(mine <= 0, theirs <= 0)
     outside = theirs > 0
     np.testing.assert_allclose(mine[outside], theirs[outside], atol=1e-12)
 
 
-def test_planar_moving_aims_its_box_at_the_static_optimum_link_4_at_42_s(steps):
+def test_planar_moving_aims_its_box_at_the_static_optimum_link_4_at_42_s(planar_steps):
     moving = load_scenario("planar_moving")
     assert moving.scene.moving and [o.name for o in moving.scene.at(10.0).objects] == ["overhang"]
     box = moving.scene.at(42.0).objects[1]
@@ -678,10 +676,10 @@ def test_planar_moving_aims_its_box_at_the_static_optimum_link_4_at_42_s(steps):
     np.testing.assert_allclose(box.vertices.mean(axis=0), [1.472, 0.985], atol=1e-5)
     (_, twist) = moving.scene.velocity_at(40.0)
     assert np.linalg.norm(twist.linear) == pytest.approx(0.075, rel=1e-5)  # file rounding
-    np.testing.assert_array_equal(moving.path.points, steps.path.points)
+    np.testing.assert_array_equal(moving.path.points, planar_steps.path.points)
 
 
-def test_pa10_moving_passes_its_ball_through_the_static_optimum_elbow_at_30_s(corner):
+def test_pa10_moving_passes_its_ball_through_the_static_optimum_elbow_at_30_s(pa10_corner):
     moving = load_scenario("pa10_moving")
     ball = moving.scene.at(30.0).objects[1]
     np.testing.assert_allclose(ball.center, [-0.425, 0.058, 0.451], atol=2e-4)

@@ -3,21 +3,10 @@
 import numpy as np
 import pytest
 
-import avoidman as am
 from avoidman.control import MultiplePreview, NoPreview, PathPlanning, SinglePreview
 from avoidman.sim import simulate
 
 CONTROLLERS = [NoPreview, SinglePreview, MultiplePreview, PathPlanning]
-
-
-@pytest.fixture(scope="module")
-def planar_steps():
-    return am.load_scenario("planar_steps")
-
-
-@pytest.fixture(scope="module")
-def pa10_corner():
-    return am.load_scenario("pa10_corner")
 
 
 def run(scenario, controller):

@@ -26,16 +26,6 @@ PLANAR_Q = np.full(4, 0.4)  # ranks 1, 2, 1, 0: partial, complete, partial, none
 PA10_Q = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.8, 0.0])
 
 
-@pytest.fixture(scope="module")
-def planar4():
-    return am.load_robot("planar4")
-
-
-@pytest.fixture(scope="module")
-def pa10():
-    return am.load_robot("pa10")
-
-
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
