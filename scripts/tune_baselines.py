@@ -156,7 +156,8 @@ def format_rows(rows: list[dict]) -> str:
 
 def main(argv=None) -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from preview_study import make_pool, single_threaded_children
+    from avoidman.sweep.threads import process_pool as make_pool
+    from avoidman.sweep.threads import single_threaded_children
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--controllers", nargs="+", default=list(GRIDS), choices=list(GRIDS))

@@ -1,4 +1,5 @@
-"""Quick checks of the experiment scripts (planar tracking, randomized study, PA10 tracking)."""
+"""Quick checks of the experiment scripts (planar tracking, PA10 tracking; the randomized study's
+family: tests/test_studies_recess.py)."""
 
 import json
 import sys
@@ -9,7 +10,6 @@ import pytest
 
 from avoidman.cli.simulate import controller_hints
 from avoidman.control import make_controller
-from avoidman.scene import Polygon
 from avoidman.sim.loop import simulate
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
@@ -17,7 +17,6 @@ sys.path.insert(0, str(SCRIPTS))
 
 import pa10_tracking  # noqa: E402
 import planar_tracking  # noqa: E402
-import preview_study  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -86,40 +85,3 @@ def test_planar_experiment_runs_its_first_seconds(tmp_path):
         assert row["max_tracking_error_m"] < 1e-3
     for name in ("S_over_time.png", "S_maps.png", "snapshots_multiple.png", "none/log.npz"):
         assert (tmp_path / name).is_file(), name
-
-
-def test_study_instances_are_reproducible_for_a_seed():
-    for index in range(5):
-        a, b = preview_study.make_instance(3, index), preview_study.make_instance(3, index)
-        assert a.params == b.params
-        np.testing.assert_array_equal(a.vertices_cm, b.vertices_cm)
-        np.testing.assert_array_equal(
-            a.path.position(np.linspace(0, a.duration, 50)),
-            b.path.position(np.linspace(0, b.duration, 50)),
-        )
-    assert preview_study.make_instance(3, 0).params != preview_study.make_instance(4, 0).params
-    assert preview_study.make_instance(3, 0).params != preview_study.make_instance(3, 1).params
-
-
-def test_study_instances_are_simple_polygons_with_the_path_at_the_clearance():
-    for index in range(30):
-        instance = preview_study.make_instance(0, index)
-        Polygon(instance.vertices_cm)  # raises on a self-intersecting polygon
-        for key, (low, high) in preview_study.RANGES_CM.items():
-            assert low <= instance.params[key] <= high
-        t = np.linspace(0.0, instance.duration, 400)
-        distance = instance.scene.signed_distance(instance.path.position(t)) / preview_study.UNIT
-        assert np.all(distance >= preview_study.CLEARANCE_CM - 1e-9)
-        assert np.min(distance) == pytest.approx(preview_study.CLEARANCE_CM, abs=1e-6)
-        assert instance.duration * preview_study.SPEED_CM_S == pytest.approx(
-            sum(instance.params[k] for k in ("ab", "depth", "width", "ef"))
-            + instance.params["depth"]
-        )
-
-
-def test_wilson_interval_matches_known_values():
-    low, high = preview_study.wilson(8, 10)
-    assert low == pytest.approx(0.4902, abs=1e-3)
-    assert high == pytest.approx(0.9433, abs=1e-3)
-    assert preview_study.wilson(0, 20)[0] == 0.0
-    assert preview_study.wilson(20, 20)[1] == 1.0
