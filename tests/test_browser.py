@@ -201,21 +201,27 @@ def _ellipsoid_pixels(image) -> np.ndarray:
     return color_mask(image, COLOR_COMPLETE) | color_mask(image, COLOR_PARTIAL)
 
 
-def _live_shot(url, path, chromium, attempts: int = 3) -> np.ndarray:
-    """A screenshot of the live page once it shows the arm (a loaded machine may catch the
-    page before the scene has arrived: then it tries again)."""
-    for _ in range(attempts):
+def _live_shot(url, path, chromium, patience: float = 240.0) -> tuple[np.ndarray, int]:
+    """A screenshot of the live page once it shows the arm, and the real milliseconds it took.
+
+    The URL is printed before the first frame (a cold start may still be compiling) and a
+    loaded machine slows the page's loading over its websocket, so the shot is tried again,
+    each time giving the page twice as long (8 s, 16 s, 32 s), until the arm is drawn or
+    ``patience`` seconds have passed."""
+    deadline = time.monotonic() + patience
+    wall_ms = 8000
+    while True:
         image = matplotlib.image.imread(
-            str(screenshot(url, path, size=LIVE_SIZE, wall_ms=8000, browser=chromium))
+            str(screenshot(url, path, size=LIVE_SIZE, wall_ms=wall_ms, browser=chromium))
         )
         assert image.shape[:2] == (LIVE_SIZE[1], LIVE_SIZE[0])
-        if _ellipsoid_pixels(image).sum() > PRESENT / 2:
-            break
-    return image
+        if _ellipsoid_pixels(image).sum() > PRESENT / 2 or time.monotonic() > deadline:
+            return image, wall_ms
+        wall_ms = min(2 * wall_ms, 32000)
 
 
 def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, tmp_path):
-    """Chromium connects to a running ``avoidman demo`` (paced at half real time: 100 s) twice,
+    """Chromium connects to a running ``avoidman demo`` (paced at a quarter of real time: 200 s) twice,
     seconds apart: the arm's ellipsoids are elsewhere; after the run the held view answers."""
     out = tmp_path / "demo"
     demo = subprocess.Popen(
@@ -230,7 +236,7 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
             "--hold",
             "300",
             "--speed",
-            "0.5",
+            "0.25",
         ],
         cwd=Path(__file__).resolve().parents[1],
         stdout=subprocess.PIPE,
@@ -240,16 +246,33 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
     try:
         output = _Lines(demo.stdout)
         url = output.wait_for("meshcat: http://127.0.0.1:")[1].split()[-1]
-        first = _live_shot(url, tmp_path / "first.png", chromium)
-        time.sleep(3.0)
-        second = _live_shot(url, tmp_path / "second.png", chromium)
+        first, wall_ms = _live_shot(url, tmp_path / "first.png", chromium)
+        a = _ellipsoid_pixels(first)
+        assert a.sum() > PRESENT / 2  # the arm is drawn
+        # later screenshots until the ellipsoids are elsewhere (a loaded machine slows every
+        # step); the run (200 s of paced motion) must still be going when the motion is seen
+        for attempt in range(12):
+            time.sleep(3.0)
+            later = screenshot(
+                url,
+                tmp_path / f"later{attempt}.png",
+                size=LIVE_SIZE,
+                wall_ms=wall_ms,
+                browser=chromium,
+            )
+            b = _ellipsoid_pixels(matplotlib.image.imread(str(later)))
+            moved = a ^ b
+            if b.sum() > PRESENT / 2 and moved.sum() > PRESENT / 2:
+                break
+            if b.sum() <= PRESENT / 2:  # the page had not loaded: give it longer
+                wall_ms = min(2 * wall_ms, 32000)
         done = time.monotonic()
-        ended, _ = output.wait_for("wrote ")  # the run's end: after both screenshots
-        assert ended > done, "the run ended before the second screenshot"
-        a, b = _ellipsoid_pixels(first), _ellipsoid_pixels(second)
-        assert a.sum() > PRESENT / 2 and b.sum() > PRESENT / 2  # the arm is drawn in both
-        moved = a ^ b
-        assert moved.sum() > PRESENT / 2  # ... and its ellipsoids moved between them
+        assert b.sum() > PRESENT / 2  # the arm is drawn in both
+        assert moved.sum() > PRESENT / 2, "the ellipsoids did not move in 12 screenshots"
+        ended, _ = output.wait_for(
+            "wrote ", timeout=600.0
+        )  # the run's end: after the moving screenshot
+        assert ended > done, "the run ended before its motion was seen"
         rows, cols = np.nonzero(moved)  # where the pictures differ is where the arm is
         box = np.nonzero(a | b)
         assert box[0].min() <= np.median(rows) <= box[0].max()

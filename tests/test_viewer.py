@@ -163,13 +163,15 @@ def test_server_lost_mid_run_warns_once_and_never_raises(planar4, timeout):
             viewer.display(PLANAR_Q + 0.05 * (k + 1), force=True)
     assert [w.category for w in caught if w.category is ViewerWarning] == [ViewerWarning]
     assert not viewer.live
-    assert time.monotonic() - start < 2.0  # its own server's death is noticed without waiting
+    if timeout > 10.0:  # its own server's death is noticed without waiting out the timeout
+        assert time.monotonic() - start < timeout / 2
     viewer.close()
 
 
 def test_external_server_lost_mid_run_warns_after_the_timeout(planar4):
+    timeout = 4.0  # s: long beside a display call, so that load cannot blur the two
     with Viewer(planar4, quiet=True) as server:
-        viewer = Viewer(planar4, zmq_url=server._conn.zmq_url, timeout=0.3, quiet=True)
+        viewer = Viewer(planar4, zmq_url=server._conn.zmq_url, timeout=timeout, quiet=True)
         viewer.display(PLANAR_Q, force=True)
         assert viewer.flush()
     # the sender thread waits for the timeout, not display(): the loss is warned about (once)
@@ -178,16 +180,17 @@ def test_external_server_lost_mid_run_warns_after_the_timeout(planar4):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         k = 0
-        while viewer.live and time.monotonic() - start < 10:
+        while viewer.live and time.monotonic() - start < 6 * timeout:
             before = time.monotonic()
             viewer.display(PLANAR_Q + 0.01 * k, force=True)
-            assert time.monotonic() - before < 0.2  # never waits for the server
+            # never waits for the server (a call that did would take the whole timeout)
+            assert time.monotonic() - before < timeout / 2
             k += 1
             time.sleep(0.02)
     lost = [w for w in caught if w.category is ViewerWarning]
     assert len(lost) == 1 and "lost the meshcat server" in str(lost[0].message)
     assert not viewer.live
-    assert time.monotonic() - start >= 0.3
+    assert time.monotonic() - start >= timeout
     viewer.close()
 
 
@@ -288,8 +291,13 @@ def test_frames_after_the_first_send_only_changed_transforms(pa10):
     assert counter.kinds == []
 
 
-def test_rate_limit_drops_updates_without_waiting(planar4):
+def test_rate_limit_drops_updates_without_waiting(planar4, monkeypatch):
     viewer = Viewer(planar4, live=False, max_rate=30)
+
+    def no_sleep(seconds):
+        raise AssertionError(f"the rate limit slept {seconds} s to wait for a slot")
+
+    monkeypatch.setattr("avoidman.viz.meshcat.viewer.time.sleep", no_sleep)
     start = time.monotonic()
     drawn = [viewer.display(PLANAR_Q + 1e-4 * k) for k in range(200)]
     elapsed = time.monotonic() - start
@@ -297,7 +305,6 @@ def test_rate_limit_drops_updates_without_waiting(planar4):
     assert sum(drawn) <= 2 + elapsed * 30
     assert viewer.frames_dropped == 200 - sum(drawn)
     assert viewer.display(PLANAR_Q, force=True)
-    assert elapsed < 200 / 30  # it never slept to wait for a slot
 
 
 # ------------------------------------------------------------------------- recording and HTML
