@@ -37,6 +37,23 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from ..engine.warmup import Warmup
+
+    _live.check_live_options(args)
+    out = _live.check_output_dir(args.out, "--out")
+    url = None
+    if args.viewer:  # the URL first: the server starts while the rest loads
+        from ..viz.meshcat import server
+
+        server.prestart(args.port)
+    # numba compiles the run's kernels in a child process; numpy computes meanwhile
+    with Warmup(*DEMOS[args.which]) as warmup:
+        if args.viewer and (url := server.prestarted_url(args.port)) is not None:
+            print(f"meshcat: {url}", flush=True)  # the scene follows in a moment
+        return _run(args, out, warmup, quiet_viewer=url is not None)
+
+
+def _run(args, out, warmup, quiet_viewer: bool) -> int:
     from ..scenario import load_scenario
     from .simulate import (
         controller_hints,
@@ -46,12 +63,12 @@ def run(args) -> int:
         write_figures,
     )
 
-    _live.check_live_options(args)
-    out = _live.check_output_dir(args.out, "--out")
     scenario_name, controller_name = DEMOS[args.which]
     scenario = load_scenario(scenario_name)
     controller = make_controller(controller_name, controller_hints(scenario))
-    viewer = scenario_viewer(scenario, live=args.viewer, port=args.port, open_browser=args.open)
+    viewer = scenario_viewer(
+        scenario, live=args.viewer, port=args.port, open_browser=args.open, quiet=quiet_viewer
+    )
     try:
         if viewer.live and not args.fast:
             viewer.pace(args.speed)
@@ -75,6 +92,7 @@ def run(args) -> int:
         print(
             f"wrote {out}/summary.json, log.npz, {', '.join(f.name for f in figures)}, {replay.name}"
         )
+        print(warmup.report())
         return _live.hold(viewer, args, "the recorded run", "demo")
     finally:
         viewer.close()

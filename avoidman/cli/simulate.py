@@ -87,11 +87,16 @@ def run_scenario(scenario, controller, args, viewer=None, stop=None):
     )
 
 
-def scenario_viewer(scenario, live: bool, port: int | None = None, open_browser: bool = False):
-    """A meshcat viewer with the scene and the whole path; headless (HTML only) when not live."""
+def scenario_viewer(
+    scenario, live: bool, port: int | None = None, open_browser: bool = False, quiet: bool = False
+):
+    """A meshcat viewer with the scene and the whole path; headless (HTML only) when not live;
+    ``quiet``: it does not print its URL (the caller did)."""
     from ..viz.meshcat import Viewer
 
-    viewer = Viewer(scenario.robot, live=live, quiet=not live, port=port, open_browser=open_browser)
+    viewer = Viewer(
+        scenario.robot, live=live, quiet=quiet or not live, port=port, open_browser=open_browser
+    )
     viewer.show_world(scenario.scene, 0.0)  # moving objects posed again every frame
     points = scenario.path.position(np.linspace(0.0, scenario.duration, 400))
     if points.shape[-1] == 2:

@@ -263,7 +263,8 @@ def planar_decode(genes, target, lengths, base, branch):
         (the IK joints are meaningful where ``ok``).
     """
     count, n = genes.shape[0], lengths.size
-    targets = np.ascontiguousarray(np.broadcast_to(target, (count, 2)), dtype=float)
+    targets = np.empty((count, 2))  # a copy: a broadcast view would be read-only (2nd compile)
+    targets[:] = target
     q = np.empty((count, n))
     ok = np.empty(count, dtype=np.bool_)
     tips = np.empty((count, n + 1, 3))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import cache
@@ -17,6 +18,10 @@ ENGINE_VARIABLE = "AVOIDMAN_ENGINE"
 ENGINES = ("auto", "numba", "numpy")
 
 _override: list[str] = []
+
+#: Background preparations of the compiled engine still under way (:func:`hold_compiled`).
+_held = 0
+_held_lock = threading.Lock()
 
 
 def _requested() -> str:
@@ -41,7 +46,7 @@ def active_engine() -> str:
     """The engine in force: ``"numba"`` or ``"numpy"``.
 
     ``use_engine`` (innermost first), then ``AVOIDMAN_ENGINE``, decide; ``auto`` takes numba
-    when it is installed.
+    when it is installed and no background preparation holds it back (:func:`hold_compiled`).
 
     Raises:
         InputError: ``AVOIDMAN_ENGINE`` names no engine, or asks for numba where it is not
@@ -50,7 +55,7 @@ def active_engine() -> str:
     requested = _requested()
     if requested == "numpy":
         return "numpy"
-    if numba_available():
+    if numba_available() and (requested == "numba" or not _held):
         return "numba"
     if requested == "numba":
         raise InputError(
@@ -64,6 +69,17 @@ def active_engine() -> str:
 def compiled() -> bool:
     """Whether the compiled engine is in force (see :func:`active_engine`)."""
     return active_engine() == "numba"
+
+
+def hold_compiled(held: bool) -> None:
+    """Hold ``auto`` on the numpy engine (``True``) while the compiled kernels are prepared in
+    the background, or release one such hold (``False``); holds nest.
+
+    ``AVOIDMAN_ENGINE=numba`` and ``use_engine("numba")`` are not held back.
+    """
+    global _held
+    with _held_lock:
+        _held = _held + 1 if held else max(_held - 1, 0)
 
 
 @contextmanager

@@ -1,0 +1,62 @@
+"""The meshcat server's start: a light process, started early and adopted by the viewer."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+import avoidman as am
+from avoidman.errors import ViewerError
+from avoidman.viz.meshcat import Viewer, server
+
+
+def _mapped(pid: int) -> str:
+    maps = Path(f"/proc/{pid}/maps")
+    if not maps.exists():
+        pytest.skip("no /proc to inspect the server's process")
+    return maps.read_text()
+
+
+def test_the_server_process_imports_meshcat_and_not_avoidman():
+    proc, zmq_url, web_url = server.start_server()
+    try:
+        assert zmq_url.startswith("tcp://127.0.0.1:") and web_url.startswith("http://127.0.0.1:")
+        maps = _mapped(proc.pid)
+        assert "zmq" in maps  # pyzmq's extension: the server is up
+        assert "pinocchio" not in maps and "numba" not in maps and "llvmlite" not in maps
+    finally:
+        server.stop_process(proc)
+
+
+def test_a_prestarted_server_is_adopted_by_the_viewer(tmp_path):
+    port = 7400
+    server.prestart(port)
+    started = server._prestarted[(port, server.DEFAULT_ZMQ_PORT)]
+    url = server.prestarted_url(port)
+    assert url.startswith("http://127.0.0.1:")
+    robot = am.load_robot("planar4", load_geometry=False)
+    with Viewer(robot, port=port, quiet=True) as viewer:
+        assert viewer.live and viewer.url == url
+        assert viewer.server_process is started.proc
+    assert (port, server.DEFAULT_ZMQ_PORT) not in server._prestarted
+    assert server.prestarted_url(port) is None  # nothing waits any more
+
+
+def test_a_prestarted_server_that_fails_is_reported_by_start_server(monkeypatch):
+    monkeypatch.setattr(server.server_process, "__file__", "/nonexistent/server_process.py")
+    server.prestart(7500)
+    assert server.prestarted_url(7500, timeout=60) is None
+    with pytest.raises(ViewerError, match="did not start"):
+        server.start_server(7500)
+
+
+def test_an_unadopted_server_is_stopped_at_exit():
+    server.prestart(7600)
+    proc = server._prestarted[(7600, server.DEFAULT_ZMQ_PORT)].proc
+    server._stop_prestarted()
+    deadline = time.monotonic() + 10
+    while proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is not None and not server._prestarted
