@@ -12,7 +12,7 @@ from ..errors import InputError
 from ._validate import check_time, reference_point
 from .motion import Motion, Pose, Stationary, Twist
 from .polygon import Polygon
-from .scene import Scene, WorkingObject
+from .scene import Scene, SceneSettings, WorkingObject
 from .shapes import Box, Mesh, Sphere
 from .shells import PotentialShells
 
@@ -155,7 +155,7 @@ def moved(shape: WorkingObject, rotation: np.ndarray, position: np.ndarray, abou
     return shape._moved(rotation, offset)
 
 
-class DynamicScene:
+class DynamicScene(SceneSettings):
     r"""Working objects that move, appear and vanish; ``at(t)`` is the world at t (docs/theory.md §9).
 
     .. math::
@@ -220,21 +220,6 @@ class DynamicScene:
     def objects(self) -> tuple[MovingObject, ...]:
         """The objects with their motions and presence intervals."""
         return self._entries
-
-    @property
-    def shells(self) -> PotentialShells:
-        """The potential shells."""
-        return self._shells
-
-    @property
-    def points_per_link(self) -> int:
-        """Sample points per link, joints included."""
-        return self._points_per_link
-
-    @property
-    def planar(self) -> bool:
-        """True when every object is a polygon."""
-        return self._planar
 
     @property
     def moving(self) -> bool:

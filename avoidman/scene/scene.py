@@ -63,7 +63,32 @@ def still_twist(obj) -> Twist:
     return Twist(zero, zero, reference_point(obj))
 
 
-class Scene:
+class SceneSettings:
+    """What a static and a moving scene share: the potential shells, the sample points per link
+    and whether the scene is planar (set by the subclass as ``_shells``, ``_points_per_link``,
+    ``_planar``)."""
+
+    _shells: PotentialShells
+    _points_per_link: int
+    _planar: bool
+
+    @property
+    def shells(self) -> PotentialShells:
+        """The potential shells."""
+        return self._shells
+
+    @property
+    def points_per_link(self) -> int:
+        """Number of sample points per link, joints included."""
+        return self._points_per_link
+
+    @property
+    def planar(self) -> bool:
+        """True when every object is a Polygon (a scene for a planar arm in z = 0)."""
+        return self._planar
+
+
+class Scene(SceneSettings):
     r"""Working objects around an arm and the potential of the arm's shape (docs/theory.md §4).
 
     The signed distance of a point to the scene is the minimum over its objects,
@@ -148,21 +173,6 @@ class Scene:
     def objects(self) -> tuple[WorkingObject, ...]:
         """The working objects."""
         return self._objects
-
-    @property
-    def shells(self) -> PotentialShells:
-        """The potential shells."""
-        return self._shells
-
-    @property
-    def points_per_link(self) -> int:
-        """Number of sample points per link, joints included."""
-        return self._points_per_link
-
-    @property
-    def planar(self) -> bool:
-        """True when every object is a Polygon (a scene for a planar arm in z = 0)."""
-        return self._planar
 
     @property
     def moving(self) -> bool:
