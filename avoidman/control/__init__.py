@@ -1,5 +1,5 @@
 """Controllers: no preview, single and multiple preview, path planning, the oracle, and the local
-baselines (closest point, QP with velocity dampers)."""
+baselines (closest point, QP with velocity dampers), and the preview QP."""
 
 from .base import Command, ControlContext, Controller, LoopState
 from .closest_point import ClosestPoint
@@ -7,6 +7,7 @@ from .contacts import Contacts, arm_contacts
 from .law import shape_error, tracking_law
 from .planning import OraclePlanning, PathPlanning, Plan
 from .preview import MultiplePreview, NoPreview, SinglePreview
+from .preview_qp import PreviewQP
 from .qp_damper import QPDamper
 from .registry import (
     controller_class,
@@ -28,6 +29,7 @@ __all__ = [
     "OraclePlanning",
     "PathPlanning",
     "Plan",
+    "PreviewQP",
     "QPDamper",
     "SinglePreview",
     "arm_contacts",

@@ -62,6 +62,10 @@ class QPDamper(Controller):
     so that the EE follows the path within it as under the other controllers (held over the
     period, :math:`\dot q^*` let the EE drift up to 1.3 mm on ``planar_steps``).
 
+    The posture velocity is the QP's *reference* :math:`\dot q_r`, pluggable
+    (:meth:`reference_velocity`, :meth:`solve`): :class:`~avoidman.control.preview_qp.PreviewQP`
+    puts the preview law there. A period with no damper switched on whose unconstrained optimum
+    lies within the joint bounds takes the closed form (:meth:`solve`) instead of the solver.
     The QP is solved by ProxQP (proxsuite) through qpsolvers. Defaults tuned on
     ``planar_steps`` only (``scripts/tune_baselines.py``: :math:`d_{\text{in}}` = 0.3 m,
     ξ = 0.1 m/s, no posture task; :math:`d_s`, μ, the slack weights and the tool length are not
@@ -71,7 +75,7 @@ class QPDamper(Controller):
         influence_distance: :math:`d_{\text{in}}` (m), where a damper is switched on.
         safety_distance: :math:`d_s` (m), below :math:`d_{\text{in}}`.
         xi: ξ (m/s), the largest approach speed allowed.
-        damping: μ of the joint-velocity regularization.
+        damping: μ of the joint-velocity regularization (may be 0 with a posture task).
         task_weight: :math:`w_e`, the cost of the EE task's slack.
         posture_weight: :math:`w_p` (0: no posture task).
         posture_gain: :math:`k_p^{\text{post}}` (1/s).
@@ -109,8 +113,14 @@ class QPDamper(Controller):
                 name="safety_distance",
             )
         self.xi = check_positive(xi, "xi", "m/s")
-        self.damping = check_positive(damping, "damping")
+        self.damping = check_nonnegative(damping, "damping")
         self.posture_weight = check_nonnegative(posture_weight, "posture_weight")
+        if self.damping + self.posture_weight == 0.0:
+            raise InputError(
+                "damping and posture_weight are both 0: the QP's cost would not be strictly "
+                "convex in the joint velocity",
+                name="damping",
+            )
         self.posture_gain = check_nonnegative(posture_gain, "posture_gain", "1/s")
         self.task_weight = check_positive(task_weight, "task_weight")
         self.slack_weight = check_positive(slack_weight, "slack_weight")
@@ -139,18 +149,48 @@ class QPDamper(Controller):
         span = self.influence_distance - self.safety_distance
         return -self.xi * (np.asarray(distance) - self.safety_distance) / span
 
-    def command(self, t, q, window, state=None) -> Command:
-        from qpsolvers import solve_qp
+    def reference_velocity(self, t, q, window, state) -> np.ndarray | None:
+        r"""The joint velocity the cost pulls :math:`\dot q` towards, with weight :math:`w_p`.
 
-        robot = self.context.robot
+        The posture task :math:`k_p^{\text{post}} (q_0 - q)` (``None`` without one). A
+        controller built on this QP plugs in its own reference here (docs/theory.md §12).
+        """
+        if self.posture_weight == 0.0:
+            return None
+        return self.posture_gain * shape_error(self.context.robot, self.context.q0, q)
+
+    def command(self, t, q, window, state=None) -> Command:
         state = self.state_at(t, q, window, state)
+        return self.solve(state, window.scene, self.reference_velocity(t, q, window, state))
+
+    def solve(self, state, scene, reference: np.ndarray | None = None) -> Command:
+        r"""The QP of the period (class docstring) with :math:`w_p \|\dot q - \dot q_r\|^2`.
+
+        Args:
+            state: the loop's state (q, tips, Jacobians, the EE task).
+            scene: the visible scene (``window.scene``; ``None``: no object).
+            reference: :math:`\dot q_r`, (n,), or ``None`` (no reference term).
+
+        Returns:
+            The command: v = :math:`\dot q^* - J_n^+ \dot x` (the null-space part while the
+            task holds), ``info`` with the number of dampers, the slacks and whether the QP was
+            solved or the closed form (``fast``) applied.
+
+        When no damper is switched on, the QP without its inequalities has the closed form
+        :math:`\dot q^* = \bar r + J_n^\top (J_n J_n^\top + \tfrac{c}{w_e} I)^{-1}
+        (\dot x - J_n \bar r)` with :math:`c = \mu + w_p`,
+        :math:`\bar r = w_p \dot q_r / c` (the stationary point of
+        :math:`\tfrac{c}{2}\|\dot q - \bar r\|^2 + \tfrac{w_e}{2}\|\dot x - J_n \dot q\|^2`);
+        when it lies within the joint bounds it is the QP's solution, and no solver runs.
+        """
+        robot = self.context.robot
+        q = state.q
         n, m = robot.n, robot.m
         ee = state.ee_jacobian
         low, high = joint_rate_bounds(
             q, robot.lower, robot.upper, robot.velocity_limit, self.context.dt
         )
         low, high = np.maximum(low, -UNBOUNDED), np.minimum(high, UNBOUNDED)
-        scene = window.scene
         contacts = None
         if scene is not None and scene.objects:
             contacts = arm_contacts(
@@ -162,18 +202,55 @@ class QPDamper(Controller):
                 tool_length=self.tool_length,
             )
         k = 0 if contacts is None else len(contacts)
-        # x = [q̇ (n), e (m), σ (k)]
+        weight = self.posture_weight if reference is not None else 0.0
+        target = np.zeros(n) if reference is None else weight * np.asarray(reference, float)
+        qdot = None
+        if k == 0:
+            qdot = self.unconstrained(ee, state.task_velocity, target, self.damping + weight)
+            if np.any(qdot < low) or np.any(qdot > high):
+                qdot = None
+        info = {"dampers": k, "qp_failed": False, "fast": qdot is not None}
+        if qdot is None:
+            x = self._solve_qp(ee, state.task_velocity, target, weight, contacts, low, high)
+            if x is None:  # no solution found: the EE task alone (the loop's law)
+                info["qp_failed"] = True
+                return Command(None, info=info)
+            qdot = x[:n]
+            if k:
+                info["max_slack"] = float(np.max(x[n + m :]))
+        info["task_slack"] = float(np.linalg.norm(state.task_velocity - ee @ qdot))
+        if k:
+            info["nearest_link"] = int(contacts.link[int(np.argmin(contacts.distance))])
+            info["nearest_distance"] = float(np.min(contacts.distance))
+        # q̇* = J_n^+ x + v with v in the null space of J_n (the task holds): the loop applies
+        # J_n^+ x(τ) + L_n(τ) v over the period, so the EE follows the path within it
+        task = resolve_task(ee, state.task_velocity, np.zeros(n))[0]
+        return Command(qdot - task, info=info)
+
+    def unconstrained(self, ee, task_velocity, target, curvature) -> np.ndarray:
+        r"""The QP's solution without inequalities (:meth:`solve`), :math:`\dot q^*`, (n,).
+
+        ``target`` is :math:`w_p \dot q_r` and ``curvature`` c = μ + w_p.
+        """
+        centre = target / curvature
+        gram = ee @ ee.T + (curvature / self.task_weight) * np.eye(ee.shape[0])
+        return centre + ee.T @ np.linalg.solve(gram, task_velocity - ee @ centre)
+
+    def _solve_qp(self, ee, task_velocity, target, weight, contacts, low, high):
+        """x = [q̇, e, σ] from the solver, or ``None``."""
+        from qpsolvers import solve_qp
+
+        n, m = ee.shape[1], ee.shape[0]
+        k = 0 if contacts is None else len(contacts)
         weights = np.concatenate(
             [
-                np.full(n, self.damping + self.posture_weight),
+                np.full(n, self.damping + weight),
                 np.full(m, self.task_weight),
                 np.full(k, self.slack_weight),
             ]
         )
         c = np.zeros(n + m + k)
-        if self.posture_weight > 0.0:
-            posture = self.posture_gain * shape_error(robot, self.context.q0, q)
-            c[:n] = -self.posture_weight * posture
+        c[:n] = -target
         a = np.hstack([ee, np.eye(m), np.zeros((m, k))])
         lb = np.concatenate([low, np.full(m, -UNBOUNDED), np.zeros(k)])
         ub = np.concatenate([high, np.full(m, UNBOUNDED), np.full(k, UNBOUNDED)])
@@ -182,16 +259,4 @@ class QPDamper(Controller):
             g = -np.hstack([contacts.rows, np.zeros((k, m)), np.eye(k)])
             h = -self.damper_bound(contacts.distance)
         options = dict(lb=lb, ub=ub, solver=self.solver, **self._options)
-        x = solve_qp(np.diag(weights), c, g, h, a, state.task_velocity, **options)
-        info = {"dampers": k, "qp_failed": x is None}
-        if x is None:  # no solution found: the EE task alone (the loop's law)
-            return Command(None, info=info)
-        info["task_slack"] = float(np.linalg.norm(x[n : n + m]))
-        if k:
-            info["max_slack"] = float(np.max(x[n + m :]))
-            info["nearest_link"] = int(contacts.link[int(np.argmin(contacts.distance))])
-            info["nearest_distance"] = float(np.min(contacts.distance))
-        # q̇* = J_n^+ x + v with v in the null space of J_n (the task holds): the loop applies
-        # J_n^+ x(τ) + L_n(τ) v over the period, so the EE follows the path within it
-        task = resolve_task(ee, state.task_velocity, np.zeros(n))[0]
-        return Command(x[:n] - task, info=info)
+        return solve_qp(np.diag(weights), c, g, h, a, task_velocity, **options)

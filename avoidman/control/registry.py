@@ -10,7 +10,14 @@ from ..errors import InputError
 from .base import Controller
 
 #: Modules that define and register controllers, imported on the first lookup.
-CONTROLLER_MODULES = ("preview", "planning", "stoppage", "closest_point", "qp_damper")
+CONTROLLER_MODULES = (
+    "preview",
+    "planning",
+    "stoppage",
+    "closest_point",
+    "qp_damper",
+    "preview_qp",
+)
 
 _REGISTRY: dict[str, type[Controller]] = {}
 _loaded = False
