@@ -1,12 +1,14 @@
-"""Randomized study of the controllers on N seeded random recess objects.
+"""Randomized study of the controllers on N seeded random recess objects, through the sweep.
 
-    python scripts/preview_study.py [--n 100] [--seed 0] [--jobs 2] [--controllers a,b,c]
-                                    [--out DIR]
+    python scripts/preview_study.py [--n 100] [--seed 0] [--workers 2] [--scheduler ADDRESS]
+                                    [--controllers a,b,c] [--out DIR]
 
 Evidence that the outcome of ``planar_tracking.py`` does not depend on one hand-made object.
-The instances are the static recess family of :mod:`avoidman.studies.recess` (its docstring
-gives the draws, the skip rules and the seeds): instance i of seed s is drawn from
-``numpy.random.default_rng([s, i])``, so an instance does not depend on N.
+The study is the bundled sweep spec ``static_study`` (``avoidman sweep static_study --out DIR``
+runs it as it is) with this script's N, seed and controllers: the instances are the static
+recess family of :mod:`avoidman.studies.recess` (its docstring gives the draws, the skip rules
+and the seeds; instance i of seed s is drawn from ``numpy.random.default_rng([s, i])``, so an
+instance does not depend on N).
 
 Each kept instance runs every controller asked for (default: every registered controller but
 ``stoppage``, which is not a tracking method, and ``oracle``, which is ``planning`` on a static
@@ -14,37 +16,28 @@ world) from the same start shape, each through :func:`avoidman.studies.run`. A r
 when no link segment ever meets the object and the EE stays within 1 mm of the path. The table
 gives, per controller, the success rate with its 95 % Wilson interval, the collisions, the mean
 over instances of the run's mean S with a 95 % t interval (a colliding run's mean is dominated
-by its -40000 points, so the mean over the successful runs is in ``study.json`` too), the
-median over instances of the run's smallest non-EE clearance and the mean control period; then
-the paired comparisons of every controller against multiple preview and against the best
-baseline (instances where exactly one of the two succeeds, exact two-sided McNemar p).
+by its -40000 points; ``summary.json`` has the mean over the successful runs too), the median
+over instances of the run's smallest non-EE clearance and the mean loop period; then the paired
+comparisons of every controller against multiple preview and against the best baseline
+(instances where exactly one of the two succeeds, exact two-sided McNemar p).
 
-The instance checks and the independent (instance, controller) runs are spread over ``--jobs``
-spawned worker processes with one BLAS thread each (:mod:`avoidman.sweep.threads`); results are
-gathered in instance and controller order, so the table and ``study.json`` (apart from the
-measured times) are the same for every ``--jobs``. Measured on the 2-core machine: 1.5 to 4 s
-per 50 s run; N = 100 × 4 controllers took 12 minutes on 2 processes (727 s wall, 1315 s of
-runs; ``--n 10``: 73 s). Writes ``study.json`` (every instance's parameters, every run's
-numbers, the table and the comparisons) to DIR (default ``out/preview_study/``).
+The draws and runs are tasks on Dask (:mod:`avoidman.sweep.runner`: a LocalCluster of one
+single-threaded worker per core by default, or ``--scheduler``), resumable in DIR (default
+``out/preview_study/seed<s>_n<N>_<digest>``); the table is the same for every number of
+workers. Measured on the 2-core machine: 1.5 to 4 s per 50 s run; N = 100 × 4 controllers took
+12 minutes on 2 processes of the former multiprocessing pool (727 s wall, 1315 s of runs).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
+import dataclasses
 import sys
-import time
-from concurrent.futures import as_completed
-from pathlib import Path
-
-from tqdm.auto import tqdm
 
 from avoidman.control import controller_names
-from avoidman.studies import Instance, make_family, run
-from avoidman.studies.recess import RANGES_CM
-from avoidman.sweep import compare
-from avoidman.sweep.threads import process_pool, single_threaded_children
+from avoidman.sweep.report import report
+from avoidman.sweep.runner import run_sweep
+from avoidman.sweep.spec import ControllerSetting, load_spec
 
 #: Registered controllers a study leaves out by default (see the module docstring).
 NOT_STUDIED = ("stoppage", "oracle")
@@ -66,22 +59,15 @@ def controller_list(text: str) -> list[str]:
     return names
 
 
-def report_tables(runs: list[dict], controllers) -> tuple[list[dict], list[dict]]:
-    """Print the table and the paired comparisons of ``runs``; return them."""
-    rows = compare.table(runs, controllers)
-    print(compare.format_table(rows))
-    pairs = compare.comparisons(runs, rows)
-    for pair in pairs:
-        print(compare.format_comparison(pair))
-    return rows, pairs
-
-
-def print_table(path: Path) -> int:
-    """Re-print the table (and the paired comparisons) of a written ``study.json``."""
-    data = json.loads(path.read_text())
-    print(f"{len(data['kept'])} of {data['n']} instances kept (seed {data['seed']})")
-    report_tables(data["runs"], data["controllers"])
-    return 0
+def study_spec(n: int, seed: int, controllers):
+    """The bundled ``static_study`` spec with this N, seed and controllers."""
+    spec = load_spec("static_study")
+    return dataclasses.replace(
+        spec,
+        seeds=(seed,),
+        indices=tuple(range(n)),
+        settings=tuple(ControllerSetting(name) for name in controllers),
+    )
 
 
 def main(argv=None) -> int:
@@ -89,11 +75,9 @@ def main(argv=None) -> int:
     parser.add_argument("--n", type=int, default=100, help="instances drawn (default 100)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--jobs",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="worker processes (default: the number of CPUs; at least 1)",
+        "--workers", type=int, default=None, help="local worker processes (default: one per core)"
     )
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a scheduler")
     parser.add_argument(
         "--controllers",
         type=controller_list,
@@ -102,70 +86,17 @@ def main(argv=None) -> int:
         + ",".join(default_controllers())
         + ")",
     )
-    parser.add_argument("--out", default="out/preview_study", help="output directory")
+    parser.add_argument("--out", default=None, help="output directory (see the docstring)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--table", metavar="JSON", help="only re-print the table of a study.json")
     args = parser.parse_args(argv)
-    if args.table:
-        return print_table(Path(args.table))
-    controllers = args.controllers or default_controllers()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    jobs = max(1, args.jobs)
-    family = make_family("recess")
-
-    drawn = {}
-    finished = {}
-    with single_threaded_children(), process_pool(jobs) as pool:
-        futures = [pool.submit(family.draw, args.seed, i) for i in range(args.n)]
-        for future in tqdm(
-            as_completed(futures), total=len(futures), desc="checking", disable=args.quiet
-        ):
-            result = future.result()
-            drawn[result.index] = result
-        kept = [i for i in sorted(drawn) if isinstance(drawn[i], Instance)]
-        futures = {
-            pool.submit(run, drawn[i], name): (i, name) for i in kept for name in controllers
-        }
-        for future in tqdm(
-            as_completed(futures), total=len(futures), desc="runs", unit="run", disable=args.quiet
-        ):
-            finished[futures[future]] = future.result()
-    wall = time.perf_counter() - started
-    # in instance and controller order, whatever order the runs finished in
-    runs = [
-        {"seed": args.seed, "index": i, "controller": name, **finished[i, name]}
-        for i in kept
-        for name in controllers
-    ]
-    skipped = {i: drawn[i].reason for i in sorted(drawn) if i not in kept}
-    print(
-        f"{len(kept)} of {args.n} instances kept (seed {args.seed}); {len(skipped)} skipped "
-        "(not trackable from a collision-free start)"
+    if args.n < 1 or args.seed < 0:
+        parser.error("--n must be >= 1 and --seed >= 0")
+    spec = study_spec(args.n, args.seed, args.controllers or default_controllers())
+    out = args.out or f"out/preview_study/seed{args.seed}_n{args.n}_{spec.digest[:8]}"
+    result = run_sweep(
+        spec, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
     )
-    for i, reason in skipped.items():
-        print(f"  skipped {i}: {reason}")
-    rows, pairs = report_tables(runs, controllers)
-    cpu = sum(r["run_wall_s"] for r in runs)
-    print(f"wall time {wall:.0f} s on {jobs} process(es) ({cpu:.0f} s of runs)")
-
-    report = {
-        "n": args.n,
-        "seed": args.seed,
-        "jobs": jobs,
-        "controllers": list(controllers),
-        "ranges_cm": RANGES_CM,
-        "kept": kept,
-        "skipped": {str(i): reason for i, reason in skipped.items()},
-        "table": rows,
-        "comparisons": pairs,
-        "wall_time_s": wall,
-        "params_cm": {str(i): drawn[i].params for i in sorted(drawn)},
-        "runs": runs,
-    }
-    (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
-    print(f"wrote {out / 'study.json'}")
+    report(result)
     return 0
 
 

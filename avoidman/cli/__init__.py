@@ -8,7 +8,7 @@ import sys
 
 #: Sub-command modules; each defines ``register(subparsers)`` that adds its parser and sets
 #: ``handler`` (a function of the parsed arguments returning an exit code).
-COMMANDS = ("robots", "analyze", "map", "simulate", "view", "demo")
+COMMANDS = ("robots", "analyze", "map", "simulate", "view", "demo", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
+import re
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -234,7 +235,9 @@ def make_controller(controller: str, hints: Mapping | None = None, params: Mappi
     try:
         return make(controller, hints, **params)
     except TypeError as error:  # e.g. a parameter the class sets itself (single's weights)
-        raise InputError(f"controller {controller!r}: {error}", name="controller") from None
+        named = re.search(r"argument '(\w+)'", str(error))
+        where = named.group(1) if named else "controller"
+        raise InputError(f"controller {controller!r} refuses it: {error}", name=where) from None
 
 
 def run(

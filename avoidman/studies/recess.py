@@ -19,13 +19,17 @@ An instance is *skipped* when its path is not trackable from a collision-free st
 leaves the arm's reach, or the start shape (the 1-step GA run for 300 generations at A, as
 ``simulate`` chooses it, seeded ``seed * 100000 + index``) collides or has S <= 0, or at some
 time (sampled every second) the S map (4-degree grid, both elbow branches) has no shape with
-S > 0. Runs are seeded ``seed * 100000 + index`` too (docs/theory.md §6 for the controllers).
+S > 0 (options ``start_generations`` = 300 and ``map_step_deg`` = 4 set that resolution,
+for quick tests). Runs are seeded ``seed * 100000 + index`` too (docs/theory.md §6 for the controllers).
 """
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
+from .._validation import check_count
 from . import register_family
 from .base import Family, Instance
 
@@ -106,6 +110,8 @@ class Recess(Family):
     """Random recess objects and paths of the ``planar_steps`` kind (module docstring)."""
 
     name = "recess"
+    #: the skip rules' resolution: GA generations of the start shape, grid step of the S maps
+    OPTIONS: ClassVar[dict[str, float]] = {"start_generations": 300, "map_step_deg": 4.0}
 
     def parameters(self, rng: np.random.Generator) -> dict[str, float]:
         return {key: float(rng.uniform(low, high)) for key, (low, high) in RANGES_CM.items()}
@@ -149,7 +155,14 @@ class Recess(Family):
             return None, f"out of reach: {violation.describe(UNIT, 'cm')}"
         try:
             q0 = initial_configuration(
-                robot, path.position(0.0), scene, instance.index_kwargs, instance.run_seed
+                robot,
+                path.position(0.0),
+                scene,
+                instance.index_kwargs,
+                instance.run_seed,
+                generations=check_count(
+                    self.options["start_generations"], "start_generations", minimum=1
+                ),
             )
         except ValueError as error:
             return None, f"no start shape: {error}"
@@ -163,7 +176,7 @@ class Recess(Family):
                 path.position(t),
                 index="amsip",
                 scene=scene,
-                step_deg=4.0,
+                step_deg=self.options["map_step_deg"],
                 branch="best",
                 length_unit=UNIT,
                 progress=False,
