@@ -43,8 +43,13 @@ from avoidman.sweep.spec import ControllerSetting, load_spec
 NOT_STUDIED = ("stoppage", "oracle")
 
 
+#: The table's order; other registered controllers follow in registration order.
+ORDER = ("none", "single", "multiple", "planning", "closest", "qp", "preview_qp")
+
+
 def default_controllers() -> list[str]:
-    return [name for name in controller_names() if name not in NOT_STUDIED]
+    names = [name for name in controller_names() if name not in NOT_STUDIED]
+    return sorted(names, key=lambda n: ORDER.index(n) if n in ORDER else len(ORDER))
 
 
 def controller_list(text: str) -> list[str]:
