@@ -234,6 +234,36 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
     return result
 
 
+def _plain_configuration(q, n: int) -> bool:
+    """Whether ``q`` is one finite float64 configuration (n,) that needs no conversion (the
+    lean path; anything else goes through the full checks and their messages)."""
+    return (
+        type(q) is np.ndarray
+        and q.dtype == np.float64
+        and q.shape == (n,)
+        and bool(np.isfinite(q).all())
+    )
+
+
+def _compiled_single(robot: Robot, q: np.ndarray, rtol: float) -> AvoidanceAnalysis:
+    """The compiled analysis of one plain configuration, in reused output arrays (see
+    :class:`avoidman.engine.workspace.Workspace`)."""
+    if rtol is not ns.DEFAULT_RTOL:
+        rtol = ns.check_rtol(rtol)
+    row = q.reshape(1, robot.n) if q.flags.c_contiguous else q.reshape(1, robot.n).copy()
+    kernels = engine.dispatch.kernels()
+    outputs, views = kernels.analyze_single(
+        robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, _COMPILED_FIELDS
+    )
+    flag = outputs["flags"][0]
+    if flag:
+        _singularity_warning(int(flag == 1), int(flag != 1), 1)
+    tolerance = outputs["tolerance"][0]
+    result = AvoidanceAnalysis(robot=robot, q=q.copy(), rtol=rtol, tolerance=tolerance, **views)
+    result.__dict__["_buffers"] = outputs
+    return result
+
+
 def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> AvoidanceAnalysis:
     """First avoidance analysis of every link at q (or at each configuration of a batch Q).
 
@@ -263,6 +293,8 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
     robot.require_redundant()
+    if out is None and _plain_configuration(q, robot.n) and engine.compiled():
+        return _compiled_single(robot, q, rtol)
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:

@@ -10,7 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import avoidman as am
@@ -84,10 +84,13 @@ def ee_scale(analysis) -> np.ndarray:
     return sigma[..., 0], sigma[..., -1] / sigma[..., 0]
 
 
-def assert_same_axes(reference, compiled, gap=1e-6):
-    """Axes of well-separated semi-axes agree up to sign: |u_j · u'_j| = 1."""
+def assert_same_axes(reference, compiled, same=None, gap=1e-6):
+    """Axes of well-separated semi-axes agree up to sign: |u_j · u'_j| = 1 (on the links
+    whose ranks agree, ``same``)."""
     sigma = reference.singular_values
     for index in np.ndindex(sigma.shape[:-1]):
+        if same is not None and not same[index]:
+            continue
         s = sigma[index]
         for j in range(s.size):
             others = np.delete(s, j)
@@ -97,12 +100,26 @@ def assert_same_axes(reference, compiled, gap=1e-6):
             assert abs(abs(dot) - 1.0) < 1e-6, (index, j, dot)
 
 
+def assert_ranks_agree(reference, compiled, allowed):
+    """Identical ranks, but where a semi-axis lies within ``allowed`` (per configuration) of
+    the rank tolerance: singular values that agree to δ can fall on either side of it there,
+    which no agreement bound rules out. Returns where the ranks agree."""
+    same = compiled.rank == reference.rank
+    for index in zip(*np.nonzero(~same), strict=True):
+        low, high = sorted((int(reference.rank[index]), int(compiled.rank[index])))
+        kept = np.maximum(reference.singular_values[index], compiled.singular_values[index])
+        batch = index[:-1]
+        gap = np.abs(kept[low:high] - reference.tolerance[batch])
+        assert np.all(gap <= allowed[batch]), (index, kept[low:high], reference.tolerance[batch])
+    return same
+
+
 def assert_same_analysis(reference, compiled, tolerance=1e-9):
     scale, _ = ee_scale(reference)
-    np.testing.assert_array_equal(compiled.rank, reference.rank)
+    same = assert_ranks_agree(reference, compiled, tolerance * scale)
     difference = np.abs(compiled.singular_values - reference.singular_values)
     assert np.all(difference <= tolerance * scale[..., None, None])
-    np.testing.assert_array_equal(compiled.kind, reference.kind)
+    np.testing.assert_array_equal(compiled.kind[same], reference.kind[same])
     np.testing.assert_allclose(compiled.tips, reference.tips, atol=1e-12)
     np.testing.assert_allclose(compiled.jacobians, reference.jacobians, atol=1e-12)
     # V_i = c_r σ_1 ⋯ σ_r: each engine's V_i is its own product, and the two differ at most by
@@ -120,7 +137,7 @@ def assert_same_analysis(reference, compiled, tolerance=1e-9):
         compiled.ee_singular_values, reference.ee_singular_values, atol=1e-12
     )
     np.testing.assert_allclose(compiled.tolerance, reference.tolerance, rtol=1e-12)
-    assert_same_axes(reference, compiled)
+    assert_same_axes(reference, compiled, same)
 
 
 @pytest.mark.parametrize(
@@ -150,10 +167,34 @@ def test_engines_agree_on_a_chain_of_prismatic_and_unaligned_joints(mixed):
     assert_same_analysis(*both(am.analyze, mixed, q[0]))
 
 
+def assert_within_the_projector_noise(reference, compiled, label=""):
+    """Batches below σ_min/σ_max(J_n) = 1e-7: both engines are exact to eps · σ_max/σ_min
+    (the projector's condition), and a rank differs only where a semi-axis lies within that
+    noise of the tolerance."""
+    scale, achieved = ee_scale(reference)
+    noise = 1e3 * EPS * scale / np.maximum(achieved * scale, reference.tolerance)
+    difference = np.abs(compiled.singular_values - reference.singular_values)
+    assert np.all(difference <= noise[:, None, None] * scale[:, None, None])
+    differs = np.any(compiled.rank != reference.rank, axis=-1)
+    for b in np.flatnonzero(differs):
+        near = np.abs(reference.singular_values[b] - reference.tolerance[b])
+        assert np.any(near <= noise[b] * scale[b]), (label, b)
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(-np.pi, np.pi), min_size=7, max_size=7))
+@example([0.0] * 7)  # upright and stretched: J_n loses rank
+@example([0.3, 1e-9, -0.2, 1e-9, 0.4, 1e-9, 0.1])  # upright to 1e-9 rad: ratio 1.1e-10
+@example([0.3, 1e-5, -0.2, 1e-5, 0.4, 1e-5, 0.1])  # ratio 1.1e-6: the 1e-9 rule holds
 def test_engines_agree_on_any_pa10_configuration(values):
-    assert_same_analysis(*both(am.analyze, robot("pa10"), np.array(values)))
+    """The agreement rule: 1e-9 σ_max(J_n) wherever σ_min/σ_max(J_n) ≥ 1e-7 (random draws
+    include stretched elbows and aligned wrists, q_4 = 0 or q_6 = 0); below, the noise bound."""
+    q = np.array(values)
+    reference, compiled = both(am.analyze, robot("pa10"), q)
+    if ee_scale(reference)[1] >= 1e-7:
+        assert_same_analysis(reference, compiled)
+    else:
+        assert_within_the_projector_noise(*both(am.analyze, robot("pa10"), q[None]), str(values))
 
 
 def _near_singular(arm, family, q0, ratio):
@@ -185,20 +226,12 @@ def test_engines_agree_near_singularities_down_to_one_in_a_trillion(family):
     for ratio in RATIOS:
         q = np.array([_near_singular(arm, shape, q0, ratio) for q0 in starts])
         reference, compiled = both(am.analyze, arm, q)
-        scale, achieved = ee_scale(reference)
+        _, achieved = ee_scale(reference)
         np.testing.assert_allclose(achieved, ratio, rtol=1e-3)
         if ratio >= 1e-7:
             assert_same_analysis(reference, compiled)
             continue
-        # below 1e-7: both engines are exact to eps · σ_max/σ_min (the projector's condition),
-        # and a rank differs only where a semi-axis lies within that noise of the tolerance
-        noise = 1e3 * EPS * scale / np.maximum(achieved * scale, reference.tolerance)
-        difference = np.abs(compiled.singular_values - reference.singular_values)
-        assert np.all(difference <= noise[:, None, None] * scale[:, None, None])
-        differs = np.any(compiled.rank != reference.rank, axis=-1)
-        for b in np.flatnonzero(differs):
-            near = np.abs(reference.singular_values[b] - reference.tolerance[b])
-            assert np.any(near <= noise[b] * scale[b]), (family, ratio, b)
+        assert_within_the_projector_noise(reference, compiled, f"{family} at {ratio:g}")
 
 
 def test_out_reuses_the_arrays_and_matches_a_fresh_call():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from functools import cache
 
 import numpy as np
@@ -14,6 +15,7 @@ from .kernels import planar_decode as _planar_decode
 from .kernels import planar_map as _planar_map
 from .kernels import potential as _potential
 from .pack import packed_chain, packed_scene, unit_ball_volumes
+from .workspace import Workspace
 
 #: Fewest configurations for which the threaded drivers are used (below, one thread is faster).
 PARALLEL_MIN = 4 * _chain.CHUNK
@@ -83,6 +85,52 @@ def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, o
         *out.values(),
     )
     return out
+
+
+_single_workspaces: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def analyze_single(robot, configuration: np.ndarray, rtol: float, near_ratio: float, names):
+    """The first analysis of one configuration (1, n), in output arrays reused once free.
+
+    Args:
+        robot: the robot.
+        configuration: (1, n) validated, C-contiguous.
+        rtol, near_ratio: as :func:`analyze`.
+        names: field name → output name (:data:`ANALYSIS_FIELDS`) of the views to return.
+
+    Returns:
+        ``(outputs, views)``: the output arrays of one row and, by field name, views of that
+        row for the outputs that are arrays per configuration (not the scalars ``tolerance``
+        and ``flags``: read them from ``outputs``). A set comes back only when no earlier
+        result holds any of them (:class:`~avoidman.engine.workspace.Workspace`).
+    """
+    chain = packed_chain(robot)
+    workspace = _single_workspaces.get(robot)
+    if workspace is None:
+        m = chain.rows.size
+
+        def make():
+            outputs = analysis_outputs(1, robot.n, m)
+            rows = {name: outputs[key][0] for name, key in names.items() if outputs[key].ndim > 1}
+            return outputs, rows  # per-row scalars (tolerance, flags) are read by the caller
+
+        workspace = _single_workspaces[robot] = Workspace(make)
+    outputs, views = workspace.take()
+    _first.analyze_rows(
+        0,
+        1,
+        configuration,
+        chain.joints,
+        chain.parent,
+        chain.offset,
+        chain.rows,
+        rtol,
+        near_ratio,
+        chain.coefficients,
+        *outputs.values(),
+    )
+    return outputs, views
 
 
 def kinematics(robot, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
