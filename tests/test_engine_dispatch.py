@@ -328,6 +328,36 @@ def test_potential_and_amsip_agree_for_polygons_boxes_and_spheres():
     assert np.any(reference < 0)
 
 
+def test_links_that_cross_thin_objects_between_their_sample_points_count_on_both_engines():
+    """Objects thinner than the sample spacing: links that cross them with every sample point
+    outside get the collision term v_0 from the kernel as from the numpy reference."""
+    tilted = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.7), -np.sin(0.7)], [0.0, np.sin(0.7), 0.0]])
+    tilted[2, 2] = np.cos(0.7)
+    objects = [
+        Box([0.3, 0.0, 0.3], [0.01, 0.8, 0.8], rotation=tilted),  # a tilted wall, 1 cm thick
+        Sphere([-0.3, 0.2, 0.4], 0.02),
+        Polygon([[-0.5, -0.5], [-0.1, -0.5], [-0.1, -0.49], [-0.5, -0.49]]),  # a 1 cm slab
+    ]
+    scene = Scene(objects, PotentialShells(0.005), points_per_link=4)
+    rng = np.random.default_rng(12)
+    starts = rng.uniform([-0.7, -0.7, 0.0], [0.7, 0.7, 0.8], size=(4000, 1, 3))
+    steps = rng.normal(scale=0.25, size=(4000, 3, 3))
+    tips = np.concatenate([starts, starts + np.cumsum(steps, axis=1)], axis=1)
+    reference = scene.potential(tips)
+    with engine.use_engine("numba"):
+        compiled = engine.potential(scene, tips)
+    np.testing.assert_array_equal(compiled, reference)
+    term = scene.link_collision_term(tips)
+    assert np.count_nonzero(term) > 50 and np.any(term <= 2 * scene.shells.collision_value)
+    flat = tips.copy()  # planar shapes for the slab: z = 0
+    flat[..., 2] = 0.0
+    planar = Scene(objects[2:], PotentialShells(0.005), points_per_link=4)
+    reference = planar.potential(flat)
+    with engine.use_engine("numba"):
+        np.testing.assert_array_equal(engine.potential(planar, flat), reference)
+    assert np.count_nonzero(planar.link_collision_term(flat)) > 20
+
+
 def test_a_scene_with_a_mesh_falls_back_to_numpy():
     from avoidman.engine.pack import packed_scene
     from avoidman.scene import Mesh

@@ -91,7 +91,7 @@ def test_compiled_jacobians_match_finite_differences_of_the_compiled_tips(name):
     np.testing.assert_allclose(tips, robot.tip_positions(q), atol=1e-12)
 
 
-def test_compiled_potential_equals_the_plain_sum_over_every_sample_point():
+def test_compiled_potential_equals_the_plain_sum_over_every_sample_point_and_links():
     from avoidman.scene import Box, Polygon, PotentialShells, Scene, Sphere
 
     shells = PotentialShells(0.07, values=(-900.0, -50.0, -7.0, -2.0, -1.0))
@@ -108,6 +108,8 @@ def test_compiled_potential_equals_the_plain_sum_over_every_sample_point():
     tips = robot.tip_positions(robot.random_configurations(1500, seed=12))
     points = am.scene.points_along_links(tips, 13)
     brute = shells.value(scene.signed_distance(points)).sum(axis=(-1, -2))
+    # plus v_0 for each link that meets an object with every sample point outside
+    brute = brute + scene.link_collision_term(tips)
     np.testing.assert_array_equal(calls.potential(scene, tips), brute)
     assert len(np.unique(brute)) > 20
 

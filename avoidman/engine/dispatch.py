@@ -46,13 +46,13 @@ def amsi_values(jacobians, weights, length_unit: float, strict: bool, rtol: floa
 def potential(scene, tips) -> np.ndarray:
     """U of arm shapes (..., n + 1, d) in ``scene`` (docs/theory.md §4, §9).
 
-    The sample sum is compiled for polygons, boxes and spheres, and the term of links that
-    enter an object between their sample points (:meth:`avoidman.scene.Scene.link_collision_term`)
-    is added to it; a scene with a mesh (coal distances) and the numpy engine use
+    Compiled for polygons, boxes and spheres: the sample sum and the term of links that enter
+    an object between their sample points (:meth:`avoidman.scene.Scene.link_collision_term`);
+    a scene with a mesh (coal distances) and the numpy engine use
     :meth:`avoidman.scene.Scene.potential`.
     """
     if compiled():
         values = kernels().potential(scene, tips)
         if values is not None:
-            return values + scene.link_collision_term(tips)
+            return values
     return scene.potential(tips)

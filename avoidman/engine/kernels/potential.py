@@ -125,17 +125,130 @@ def potential_one(
 
 
 @njit(cache=True, nogil=True)
+def _orient(ax, ay, bx, by, cx, cy):  # pragma: no cover
+    """Sign of the turn a → b → c (the orientation test of ``closed_segments_meet``)."""
+    value = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return (value > 0.0) - (value < 0.0)
+
+
+@njit(cache=True, nogil=True)
+def _within(ax, ay, bx, by, cx, cy):  # pragma: no cover
+    """c lies in the bounding box of [a, b]."""
+    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
+
+
+@njit(cache=True, nogil=True)
+def _meets_polygon_edges(px, py, qx, qy, edges):  # pragma: no cover
+    """Whether the closed segment [p, q] meets an edge of the polygon (touching and collinear
+    overlap count), by the orientation test of :func:`avoidman.scene.polygon.closed_segments_meet`."""
+    for k in range(edges.shape[0]):
+        rx, ry = edges[k, 0], edges[k, 1]
+        sx, sy = rx + edges[k, 2], ry + edges[k, 3]
+        o1, o2 = _orient(px, py, qx, qy, rx, ry), _orient(px, py, qx, qy, sx, sy)
+        o3, o4 = _orient(rx, ry, sx, sy, px, py), _orient(rx, ry, sx, sy, qx, qy)
+        if o1 * o2 < 0 and o3 * o4 < 0:
+            return True
+        if o1 == 0 and _within(px, py, qx, qy, rx, ry):
+            return True
+        if o2 == 0 and _within(px, py, qx, qy, sx, sy):
+            return True
+        if o3 == 0 and _within(rx, ry, sx, sy, px, py):
+            return True
+        if o4 == 0 and _within(rx, ry, sx, sy, qx, qy):
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _meets_box(a, b, q):  # pragma: no cover
+    """Whether the closed segment [a, b] meets the closed box (the slab test in box
+    coordinates, as ``box_segments_meet``)."""
+    t_in, t_out = 0.0, 1.0
+    for j in range(3):
+        u0 = (a[0] - q[0]) * q[3 + j] + (a[1] - q[1]) * q[6 + j] + (a[2] - q[2]) * q[9 + j]
+        du = (b[0] - a[0]) * q[3 + j] + (b[1] - a[1]) * q[6 + j] + (b[2] - a[2]) * q[9 + j]
+        half = q[12 + j]
+        if du == 0.0:
+            if abs(u0) > half:
+                return False
+            continue
+        t1, t2 = (-half - u0) / du, (half - u0) / du
+        t_in = max(t_in, min(t1, t2))
+        t_out = min(t_out, max(t1, t2))
+    return t_in <= t_out
+
+
+@njit(cache=True, nogil=True)
+def _meets_sphere(a, b, q):  # pragma: no cover
+    """Whether the closed segment [a, b] meets the ball: ‖a + s* e − c‖ − r ≤ 0 at the clipped
+    parameter s* of the point nearest the centre (as ``sphere_segment_distance``)."""
+    e0, e1, e2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    length2 = e0 * e0 + e1 * e1 + e2 * e2
+    s = 0.0
+    if length2 > 0.0:
+        s = ((q[0] - a[0]) * e0 + (q[1] - a[1]) * e1 + (q[2] - a[2]) * e2) / length2
+        if not math.isfinite(s):
+            s = 0.0
+    s = min(max(s, 0.0), 1.0)
+    r0, r1, r2 = a[0] + s * e0 - q[0], a[1] + s * e1 - q[1], a[2] + s * e2 - q[2]
+    return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) - q[3] <= 0.0
+
+
+@njit(cache=True, nogil=True)
+def links_between(tips, count, d, kinds, bounds, starts, data):  # pragma: no cover
+    """How many links meet an object while none of their ``count`` sample points (signed
+    distances ``d``, link by link) is inside one: the links of the potential's collision term
+    (:meth:`avoidman.scene.Scene.link_collision_term`, docs/theory.md §9).
+
+    The ends are sample points (t = 0 and 1), so such a link meets a polygon only across an
+    edge; objects whose bounding box misses the link's are not tested.
+    """
+    hits = 0
+    for i in range(tips.shape[0] - 1):
+        inside = False
+        for j in range(count):
+            if d[i * count + j] <= 0.0:
+                inside = True
+                break
+        if inside:
+            continue
+        a, b = tips[i], tips[i + 1]
+        for o in range(kinds.shape[0]):
+            lo, hi = bounds[o, 0], bounds[o, 1]
+            overlap = True
+            for k in range(3):
+                if max(a[k], b[k]) < lo[k] or min(a[k], b[k]) > hi[k]:
+                    overlap = False
+            if not overlap:
+                continue
+            part = data[starts[o] : starts[o + 1]]
+            if kinds[o] == POLYGON:
+                met = _meets_polygon_edges(a[0], a[1], b[0], b[1], part.reshape((-1, 7)))
+            elif kinds[o] == BOX:
+                met = _meets_box(a, b, part)
+            else:
+                met = _meets_sphere(a, b, part)
+            if met:
+                hits += 1
+                break
+    return hits
+
+
+@njit(cache=True, nogil=True)
 def potential_rows(
     lo, hi, tips, t, kinds, bounds, starts, data, boundaries, table, reach, out
 ):  # pragma: no cover
-    """:func:`potential_one` of the shapes lo..hi − 1 of ``tips`` (B, n + 1, 3)."""
+    """U of the shapes lo..hi − 1 of ``tips`` (B, n + 1, 3): the sample sum of
+    :func:`potential_one` plus v_0 (``table[0]``) for each link of :func:`links_between`."""
     points = (tips.shape[1] - 1) * t.shape[0]
     work = np.empty((5, points))
     winding = np.empty(points, dtype=np.int64)
     for b in range(lo, hi):
-        out[b] = potential_one(
+        value = potential_one(
             tips[b], t, kinds, bounds, starts, data, boundaries, table, reach, work, winding
         )
+        hits = links_between(tips[b], t.shape[0], work[3], kinds, bounds, starts, data)
+        out[b] = value + table[0] * hits if hits else value
 
 
 @njit(cache=True, nogil=True, parallel=True)
