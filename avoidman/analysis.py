@@ -216,6 +216,8 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
     if out is not None and "_buffers" in out.__dict__:
         np.copyto(out.q, q)
         out.rtol = rtol
+        if not q.shape[:-1]:  # one configuration: its tolerance is a scalar, not a view
+            out.tolerance = buffers["tolerance"][0]
         return out
     batch = q.shape[:-1]
     if batch:
@@ -234,33 +236,51 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
     return result
 
 
+_FLOAT = np.dtype(np.float64)
+
+
 def _plain_configuration(q, n: int) -> bool:
-    """Whether ``q`` is one finite float64 configuration (n,) that needs no conversion (the
-    lean path; anything else goes through the full checks and their messages)."""
-    return (
-        type(q) is np.ndarray
-        and q.dtype == np.float64
-        and q.shape == (n,)
-        and bool(np.isfinite(q).all())
-    )
+    """Whether ``q`` is one float64 configuration (n,) that needs no conversion (the lean
+    path, whose kernel flags a non-finite value; anything else goes through the full checks
+    and their messages)."""
+    return type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (n,)
 
 
-def _compiled_single(robot: Robot, q: np.ndarray, rtol: float) -> AvoidanceAnalysis:
+def _check_flag(robot: Robot, q: np.ndarray, flag: int, not_finite: int) -> None:
+    """Raise for a non-finite configuration, warn for a (near-)singular one."""
+    if flag:
+        if flag == not_finite:
+            robot.check_q(q)  # raises, naming the entry
+        _singularity_warning(int(flag == 1), int(flag != 1), 1)
+
+
+def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> AvoidanceAnalysis:
     """The compiled analysis of one plain configuration, in reused output arrays (see
-    :class:`avoidman.engine.workspace.Workspace`)."""
+    :class:`avoidman.engine.workspace.Workspace`), or into ``out``'s."""
     if rtol is not ns.DEFAULT_RTOL:
         rtol = ns.check_rtol(rtol)
     row = q.reshape(1, robot.n) if q.flags.c_contiguous else q.reshape(1, robot.n).copy()
     kernels = engine.dispatch.kernels()
+    if out is not None:
+        out = _check_out(out, robot, q)
+        if "_buffers" not in out.__dict__:  # an analysis of the numpy engine
+            return _compiled_analysis(robot, robot.check_q(q), rtol, out)
+        outputs = out.__dict__["_buffers"]
+        kernels.analyze(robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, outputs)
+        _check_flag(robot, q, outputs["flags"][0], kernels.NOT_FINITE)
+        np.copyto(out.q, q)
+        out.rtol = rtol
+        out.tolerance = outputs["tolerance"][0]
+        return out
     outputs, views = kernels.analyze_single(
         robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, _COMPILED_FIELDS
     )
-    flag = outputs["flags"][0]
-    if flag:
-        _singularity_warning(int(flag == 1), int(flag != 1), 1)
-    tolerance = outputs["tolerance"][0]
-    result = AvoidanceAnalysis(robot=robot, q=q.copy(), rtol=rtol, tolerance=tolerance, **views)
-    result.__dict__["_buffers"] = outputs
+    _check_flag(robot, q, outputs["flags"][0], kernels.NOT_FINITE)
+    result = object.__new__(AvoidanceAnalysis)  # the dataclass's __init__ only sets fields
+    fields = result.__dict__
+    fields.update(views)
+    fields.update(robot=robot, q=q.copy(), rtol=rtol, tolerance=outputs["tolerance"][0], done=())
+    fields["_buffers"] = outputs
     return result
 
 
@@ -293,8 +313,8 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
     robot.require_redundant()
-    if out is None and _plain_configuration(q, robot.n) and engine.compiled():
-        return _compiled_single(robot, q, rtol)
+    if _plain_configuration(q, robot.n) and engine.compiled():
+        return _compiled_single(robot, q, rtol, out)
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:

@@ -100,3 +100,22 @@ def test_the_lean_path_checks_what_the_full_one_checks():
     assert loose.rtol == 1e-3
     assert loose.tolerance == pytest.approx(float(reference.tolerance), rel=1e-12)
     np.testing.assert_array_equal(loose.rank, reference.rank)
+
+
+def test_out_refills_a_single_result_whole_its_tolerance_included():
+    robot = am.load_robot("pa10", load_geometry=False)
+    q = robot.random_configurations(2, seed=10)
+    q[1] *= 3.0  # another scale of J_n: another rank tolerance
+    for name in ("numba", "numpy"):
+        with engine.use_engine(name):
+            first = am.analyze(robot, q[0])
+            again = am.analyze(robot, q[1], out=first)
+            looser = am.analyze(robot, q[1], rtol=1e-4)
+        assert again is first
+        reference = _fresh(robot, q[1])
+        assert again.tolerance == pytest.approx(float(reference.tolerance), rel=1e-12)
+        np.testing.assert_allclose(again.singular_values, reference.singular_values, atol=1e-9)
+        np.testing.assert_array_equal(again.q, q[1])
+        with engine.use_engine(name):
+            am.analyze(robot, q[1], rtol=1e-4, out=again)
+        assert again.rtol == 1e-4 and again.tolerance == pytest.approx(float(looser.tolerance))

@@ -17,6 +17,9 @@ from .kernels import potential as _potential
 from .pack import packed_chain, packed_scene, unit_ball_volumes
 from .workspace import Workspace
 
+#: The analysis kernel's flag of a configuration with a NaN or infinite joint value.
+NOT_FINITE = _first.NOT_FINITE
+
 #: Fewest configurations for which the threaded drivers are used (below, one thread is faster).
 PARALLEL_MIN = 4 * _chain.CHUNK
 

@@ -27,7 +27,10 @@ _held_lock = threading.Lock()
 def _requested() -> str:
     if _override:
         return _override[-1]
-    value = os.environ.get(ENGINE_VARIABLE, "auto").strip().lower() or "auto"
+    value = os.environ.get(ENGINE_VARIABLE)
+    if value is None:
+        return "auto"
+    value = value.strip().lower() or "auto"
     if value not in ENGINES:
         raise InputError(
             f"{ENGINE_VARIABLE}={value!r} is not an engine; choose one of {', '.join(ENGINES)}",

@@ -26,26 +26,27 @@ class Workspace:
         self._make = make
         self._size = size
         self._sets: list[tuple] = []
-        self._baselines: list[list[int]] = []
-
-    def _counts(self, k: int) -> list[int]:
-        """Reference counts of set ``k``, its containers and their arrays (always taken from
-        here, so that the workspace's own references count the same every time)."""
-        entry = self._sets[k]
-        counts = [sys.getrefcount(entry)]
-        for container in entry:
-            counts.append(sys.getrefcount(container))
-            items = container.values() if isinstance(container, dict) else container
-            counts.extend(sys.getrefcount(item) for item in items)
-        return counts
+        self._watched: list[tuple] = []
+        self._baselines: list[int] = []
 
     def take(self) -> tuple:
-        """A set no live object refers to (a new one if every kept set is in use)."""
-        for k in range(len(self._sets)):
-            if self._counts(k) == self._baselines[k]:
+        """A set no live object refers to (a new one if every kept set is in use).
+
+        References only add to a count, so the sum over a set's objects (the set, its
+        containers and their arrays) is back to its baseline exactly when every count is.
+        """
+        for k, watched in enumerate(self._watched):
+            if sum(map(sys.getrefcount, watched)) == self._baselines[k]:
                 return self._sets[k]
         if len(self._sets) >= self._size:
             return self._make()
-        self._sets.append(self._make())
-        self._baselines.append(self._counts(len(self._sets) - 1))
+        entry = self._make()
+        watched = [entry]
+        for container in entry:
+            watched.append(container)
+            watched.extend(container.values() if isinstance(container, dict) else container)
+        self._sets.append(entry)
+        self._watched.append(tuple(watched))
+        del entry, watched, container
+        self._baselines.append(sum(map(sys.getrefcount, self._watched[-1])))
         return self._sets[-1]

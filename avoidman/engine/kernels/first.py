@@ -10,8 +10,9 @@ from numba import njit, prange
 from .chain import CHUNK, forward_one
 from .jacobi import jacobi_rows
 
-#: Flags of a configuration's EE Jacobian: singular (σ_min ≤ τ) and near-singular.
-SINGULAR, NEAR_SINGULAR = 1, 2
+#: Flags of a configuration's EE Jacobian: singular (σ_min ≤ τ) and near-singular; and of a
+#: configuration with a NaN or infinite joint value (nothing else of its row is written).
+SINGULAR, NEAR_SINGULAR, NOT_FINITE = 1, 2, 3
 
 
 @njit(cache=True, nogil=True)
@@ -197,7 +198,8 @@ def analyze_rows(
         V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
 
     (docs/theory.md §3, §4). ¹M_n = J_n L_n is stored but not decomposed (its ellipsoid is
-    "none" by definition).
+    "none" by definition). A configuration with a non-finite joint value is flagged
+    :data:`NOT_FINITE` and skipped.
     """
     n = configurations.shape[1]
     m = rows.shape[0]
@@ -209,6 +211,12 @@ def analyze_rows(
     reflectors = np.empty((n, m))
     betas = np.empty(m)
     for b in range(lo, hi):
+        finite = True
+        for j in range(n):
+            finite = finite and math.isfinite(configurations[b, j])
+        if not finite:
+            flags[b] = NOT_FINITE
+            continue
         forward_one(configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], scratch)
         J = jacobians[b]
         tol, flag = ee_decomposition(J[n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms)
