@@ -4,7 +4,8 @@ Every draw and every run is one Dask task (:mod:`avoidman.sweep.tasks`), on a
 ``LocalCluster`` of this machine by default (one worker process per core, one thread each,
 BLAS / OpenMP / numba limited to one thread, bound to 127.0.0.1, no dashboard) or on the
 scheduler at ``scheduler`` (``tcp://HOST:PORT``) with whatever workers it has. The client
-submits the draws first and each kept instance's runs as soon as its draw arrives; rows are
+submits the draws and each kept instance's runs as soon as its draw arrives, runs first and
+earlier instances first, so the table fills instance by instance; rows are
 written as they come (:class:`~avoidman.sweep.store.Store`), so an interrupted sweep keeps what
 it finished, and the same spec into the same DIR runs only what is missing.
 
@@ -215,8 +216,13 @@ def run_sweep(
         queue = as_completed()
 
         def submit(kind: str, task: dict, identity: str) -> None:
+            # runs before draws, earlier instances first: the table fills instance by instance
+            number = by_draw[tasks.task_id(tasks._draw_of(task))][0]
+            priority = (len(by_draw) if kind == "run" else 0) + len(by_draw) - number
             function = tasks.draw if kind == "draw" else tasks.run
-            future = client.submit(function, task, key=f"{kind}-{identity}", pure=False)
+            future = client.submit(
+                function, task, key=f"{kind}-{identity}", pure=False, priority=priority
+            )
             meta[future.key] = (kind, task, identity)
             queue.add(future)
 

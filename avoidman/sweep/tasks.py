@@ -49,6 +49,11 @@ def run_tasks(spec: SweepSpec, draw: dict, q0) -> list[dict]:
     ]
 
 
+def _draw_of(task: dict) -> dict:
+    """The draw task of a run task (or the draw task itself)."""
+    return {k: task[k] for k in ("family", "options", "seed", "index")}
+
+
 def _identity(task: dict) -> dict:
     """What identifies a run (its start shape follows from its instance)."""
     return {k: v for k, v in task.items() if k != "q0"}
