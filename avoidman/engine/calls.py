@@ -204,25 +204,77 @@ def potential(scene, tips: np.ndarray) -> np.ndarray | None:
     return out.reshape(batch)
 
 
-def newton_iterate(pieces, point, target, start, ik):
+def newton_segments(ik, genes: np.ndarray, free_index: np.ndarray):
+    """The rigid segments of :meth:`avoidman.optimize.newton_ik.NewtonIK._segments`, compiled.
+
+    Returns:
+        ``(rotations, positions, points)``: (B, m, 9) row-major, (B, m, 3) and (B, 3).
+    """
+    chain = packed_chain(ik.robot)
+    count = genes.shape[0]
+    rotations = np.empty((count, ik.m, 9))
+    positions = np.empty((count, ik.m, 3))
+    points = np.empty((count, 3))
+    _newton.segments_rows(
+        0,
+        count,
+        np.ascontiguousarray(genes, dtype=float),
+        np.ascontiguousarray(free_index, dtype=np.int64),
+        chain.joints,
+        ik.is_ik,
+        ik.ee_parent,
+        ik.ee_offset,
+        rotations,
+        positions,
+        points,
+    )
+    return rotations, positions, points
+
+
+def newton_start_errors(packed, target: np.ndarray, rows: np.ndarray, ik) -> np.ndarray:
+    """Squared EE errors (R, S) of the seeded starts for ``rows`` of packed segments
+    (:func:`newton_segments`) and targets (B, m)."""
+    rotations, positions, points = packed
+    out = np.empty((rows.size, ik.starts.shape[0]))
+    _newton.start_errors(
+        rotations,
+        positions,
+        points,
+        np.ascontiguousarray(target, dtype=float),
+        np.ascontiguousarray(rows, dtype=np.int64),
+        ik.starts,
+        ik.ik_axes,
+        ik.ik_revolute,
+        ik.rows_int,
+        out,
+    )
+    return out
+
+
+def newton_iterate(pieces, point, target, start, ik, packed=None):
     """Levenberg–Marquardt rows of :class:`avoidman.optimize.newton_ik.NewtonIK`, compiled.
 
     Args:
         pieces: m (rotation (B, 3, 3), position (B, 3)) segments; ``point`` (B, 3) the EE point.
         target: (B, m); start: (B, m) finite starts.
         ik: the :class:`~avoidman.optimize.newton_ik.NewtonIK` (axes, limits, options).
+        packed: the same segments as :func:`newton_segments` gives them (then ``pieces`` is
+            not read).
 
     Returns:
         ``(q, e2, iterations)``: (B, m), (B,) squared errors and (B,) iterations per row.
     """
     count, m = start.shape
-    rotations = np.empty((count, m, 9))
-    positions = np.empty((count, m, 3))
-    for j, (rotation, position) in enumerate(pieces):
-        rotations[:, j] = (
-            rotation.reshape(-1, 9) if rotation.shape[0] == count else rotation[0].reshape(9)
-        )
-        positions[:, j] = position
+    if packed is not None:
+        rotations, positions, point = packed
+    else:
+        rotations = np.empty((count, m, 9))
+        positions = np.empty((count, m, 3))
+        for j, (rotation, position) in enumerate(pieces):
+            rotations[:, j] = (
+                rotation.reshape(-1, 9) if rotation.shape[0] == count else rotation[0].reshape(9)
+            )
+            positions[:, j] = position
     q = np.empty((count, m))
     e2 = np.empty(count)
     iterations = np.empty(count, dtype=np.int64)

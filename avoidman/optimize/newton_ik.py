@@ -113,6 +113,9 @@ class NewtonIK:
         self.ik_revolute = np.ascontiguousarray(chain.revolute[self.ik_index], dtype=np.bool_)
         self.rows_int = np.ascontiguousarray(self.rows, dtype=np.int64)
         self.wraps = np.ascontiguousarray(self._wraps, dtype=np.bool_)
+        self.is_ik = np.ascontiguousarray(self._is_ik, dtype=np.bool_)
+        self.ee_parent = self._ee_parent
+        self.ee_offset = np.ascontiguousarray(self._ee_offset, dtype=float)
         reach = np.sum(np.linalg.norm(chain.placement_translation, axis=-1)) + np.linalg.norm(
             self._ee_offset
         )
@@ -192,8 +195,16 @@ class NewtonIK:
 
     # ----------------------------------------------------------------- internals
     def _segments(self, genes: np.ndarray, free_index: np.ndarray):
-        """Constant rigid transforms between the IK joints and the EE point, given the genes."""
+        """Constant rigid transforms between the IK joints and the EE point, given the genes:
+        ``(pieces, point)``, and on the compiled engine also the kernels' packed form."""
         batch = genes.shape[0]
+        if engine.compiled():
+            packed = engine.dispatch.kernels().newton_segments(self, genes, free_index)
+            rotations, positions, point = packed
+            pieces = [
+                (rotations[:, j].reshape(batch, 3, 3), positions[:, j]) for j in range(self.m)
+            ]
+            return pieces, point, packed
         q = np.zeros((batch, self.robot.n))
         q[:, free_index] = genes
         chain = self.robot.chain
@@ -220,7 +231,7 @@ class NewtonIK:
         return pieces, point
 
     def _evaluate(self, segments, q_ik: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pieces, point = segments
+        pieces, point = segments[:2]
         rotation, position = pieces[0]
         batch = q_ik.shape[0]
         axes = np.empty((batch, self.m, 3))
@@ -253,6 +264,11 @@ class NewtonIK:
     def _rank_starts(self, segments, target, rows: np.ndarray) -> np.ndarray:
         """Per row, the seeded starts ordered by their initial error (only ``rows`` filled)."""
         count = self.starts.shape[0]
+        ranking = np.zeros((target.shape[0], count), dtype=int)
+        if len(segments) == 3:  # packed: the compiled engine
+            error = engine.dispatch.kernels().newton_start_errors(segments[2], target, rows, self)
+            ranking[rows] = np.argsort(error, axis=-1, kind="stable")
+            return ranking
         pieces, point = segments
         tiled = (
             [(np.repeat(r[rows], count, 0), np.repeat(t[rows], count, 0)) for r, t in pieces],
@@ -260,7 +276,6 @@ class NewtonIK:
         )
         ee, _ = self._evaluate(tiled, np.tile(self.starts, (rows.size, 1)))
         error = np.sum((ee - np.repeat(target[rows], count, 0)) ** 2, axis=-1)
-        ranking = np.zeros((target.shape[0], count), dtype=int)
         ranking[rows] = np.argsort(error.reshape(rows.size, count), axis=-1, kind="stable")
         return ranking
 
@@ -268,9 +283,10 @@ class NewtonIK:
         """LM iterations from ``q``; rows stop when converged or stalled (< 10 % error
         reduction over ``_STALL`` iterations). Compiled per row on the compiled engine."""
         if engine.compiled():
-            pieces, point = segments
+            pieces, point = segments[:2]
+            packed = segments[2] if len(segments) == 3 else None
             q, e2, iterations = engine.dispatch.kernels().newton_iterate(
-                pieces, point, target, q, self
+                pieces, point, target, q, self, packed
             )
             self.last_iterations += int(iterations.max(initial=0))
             return q, e2 <= self.tolerance**2

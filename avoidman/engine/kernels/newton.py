@@ -96,6 +96,106 @@ def evaluate(
 
 
 @njit(cache=True, nogil=True)
+def segments_rows(
+    lo,
+    hi,
+    genes,
+    free_index,
+    joints,
+    is_ik,
+    ee_parent,
+    ee_offset,
+    rotations,
+    positions,
+    points,
+):  # pragma: no cover
+    """The m constant rigid segments between the IK joints, and the EE point in the last IK
+    joint's frame, of rows lo..hi − 1 with their free joints at ``genes`` (docs/theory.md §5).
+
+    Walking the chain up to the EE's parent joint: each placement (``joints`` rows as
+    :class:`~avoidman.engine.pack.PackedChain`), then a free joint's motion Rot(a, q) or
+    translation along a; an IK joint closes the current segment (``rotations`` (B, m, 9)
+    row-major, ``positions`` (B, m, 3)) and starts the next at the identity.
+    """
+    n = joints.shape[0]
+    q = np.zeros(n)
+    rotation, local, temporary, position = np.empty(9), np.empty(9), np.empty(9), np.empty(3)
+    for b in range(lo, hi):
+        for g in range(free_index.shape[0]):
+            q[free_index[g]] = genes[b, g]
+        for a in range(9):
+            rotation[a] = 1.0 if a % 4 == 0 else 0.0
+        position[:] = 0.0
+        j = 0
+        for k in range(ee_parent + 1):
+            placement = joints[k]
+            for a in range(3):
+                position[a] += (
+                    rotation[3 * a] * placement[9]
+                    + rotation[3 * a + 1] * placement[10]
+                    + rotation[3 * a + 2] * placement[11]
+                )
+            _compose(rotation, placement[:9], temporary)
+            rotation[:] = temporary
+            if is_ik[k]:
+                rotations[b, j] = rotation
+                positions[b, j] = position
+                j += 1
+                for a in range(9):
+                    rotation[a] = 1.0 if a % 4 == 0 else 0.0
+                position[:] = 0.0
+            elif placement[15] != 0.0:
+                _rodrigues(placement[12:15], q[k], local)
+                _compose(rotation, local, temporary)
+                rotation[:] = temporary
+            else:
+                axis = placement[12:15]
+                for a in range(3):
+                    position[a] += q[k] * (
+                        rotation[3 * a] * axis[0]
+                        + rotation[3 * a + 1] * axis[1]
+                        + rotation[3 * a + 2] * axis[2]
+                    )
+        for a in range(3):
+            points[b, a] = position[a] + (
+                rotation[3 * a] * ee_offset[0]
+                + rotation[3 * a + 1] * ee_offset[1]
+                + rotation[3 * a + 2] * ee_offset[2]
+            )
+
+
+@njit(cache=True, nogil=True)
+def start_errors(
+    rotations, positions, points, targets, rows_of, starts, axes, revolute, rows, out
+):  # pragma: no cover
+    """out[r, s] = ‖x(start s) − target‖² of the rows ``rows_of`` (the ranking of the seeded
+    starts of cold rows)."""
+    m = starts.shape[1]
+    work = np.empty((4 + 2 * m, 9))
+    ee = np.empty(rows.shape[0])
+    jacobian = np.empty((rows.shape[0], m))
+    for r in range(rows_of.shape[0]):
+        b = rows_of[r]
+        for s in range(starts.shape[0]):
+            evaluate(
+                rotations[b],
+                positions[b],
+                points[b],
+                axes,
+                revolute,
+                rows,
+                starts[s],
+                ee,
+                jacobian,
+                work,
+            )
+            total = 0.0
+            for a in range(rows.shape[0]):
+                total += (ee[a] - targets[b, a]) ** 2
+            out[r, s] = total
+
+
+@njit(cache=True, nogil=True)
 def _solve(system, right, out):  # pragma: no cover
     """out = system⁻¹ right for a symmetric positive definite (m, m) system (Cholesky)."""
     m = right.shape[0]
