@@ -4,10 +4,10 @@ Every draw and every run is one Dask task (:mod:`avoidman.sweep.tasks`), on a
 ``LocalCluster`` of this machine by default (one worker process per core, one thread each,
 BLAS / OpenMP / numba limited to one thread, bound to 127.0.0.1, no dashboard) or on the
 scheduler at ``scheduler`` (``tcp://HOST:PORT``) with whatever workers it has. The client
-submits the draws and each kept instance's runs as soon as its draw arrives, runs first and
-earlier instances first, so the table fills instance by instance; rows are
-written as they come (:class:`~avoidman.sweep.store.Store`), so an interrupted sweep keeps what
-it finished, and the same spec into the same DIR runs only what is missing.
+submits the draws, and each kept instance's runs as soon as its draw arrives, with priority
+to runs and to earlier instances, so the table fills instance by instance; rows are written as
+they come (:class:`~avoidman.sweep.store.Store`), so an interrupted sweep keeps what it
+finished, and the same spec into the same DIR runs only what is missing.
 
 Exactly once: a task's id is the hash of what it computes; a row whose id is in the table is
 never submitted again nor written twice. A run that raises comes back as a row with its error
