@@ -115,13 +115,14 @@ class Family(abc.ABC):
     """A family of seeded random instances (see the module docstring).
 
     Subclasses set :attr:`name` (the registry's key), :attr:`OPTIONS` (the options a spec or a
-    caller may set, with their defaults: numbers, so that a sweep can vary them) and implement
+    caller may set, with their defaults: numbers, so that a sweep can vary them, or strings
+    where the default is one) and implement
     :meth:`parameters`, :meth:`build` and :meth:`check`.
     """
 
     name: ClassVar[str] = ""
-    #: option name -> default value (numbers); the family's constructor accepts these only
-    OPTIONS: ClassVar[dict[str, float]] = {}
+    #: option name -> default value (numbers, or strings); the constructor accepts these only
+    OPTIONS: ClassVar[dict[str, float | str]] = {}
 
     def __init__(self, **options) -> None:
         unknown = [key for key in options if key not in self.OPTIONS]
@@ -133,6 +134,10 @@ class Family(abc.ABC):
             )
         values = {**self.OPTIONS, **options}
         for key, value in values.items():
+            if isinstance(self.OPTIONS[key], str):  # a name: a scenario, a file
+                if not isinstance(value, str):
+                    raise InputError(f"must be a string, got {shown(value)}", name=key)
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise InputError(f"must be a number, got {shown(value)}", name=key)
             if not math.isfinite(value):

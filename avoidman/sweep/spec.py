@@ -8,7 +8,8 @@ Every table rejects keys it does not list (``*`` = required)::
     description = "..."
 
     [instances]                     *  the instances: a registered study family
-    family = "recess"               *  avoidman.studies.family_names()
+    family = "recess"               *  avoidman.studies.family_names(); "scenario" runs
+                                       bundled scenarios or files (option scenario = "NAME")
     seeds = [0]                     *  instance seeds s (non-negative integers)
     n = 100                            instances i = 0 .. n-1 of every seed, or
     indices = [0, 3, 7]                an explicit list (one of n / indices)
