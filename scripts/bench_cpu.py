@@ -60,6 +60,15 @@ def fmt(seconds: float) -> str:
     return f"{seconds * 1e9:.3g} ns"
 
 
+def _repeat(function, count: int):
+    def run():
+        for _ in range(count):
+            result = function()
+        return result
+
+    return run
+
+
 def analysis(rows, quick: bool):
     for name in ("pa10", "panda"):
         rows.extend(_analysis(name, quick))
@@ -78,6 +87,18 @@ def _analysis(name: str, quick: bool) -> list:
     for function, _ in single.values():
         function()
     out = [(f"analysis {name}, one configuration", alternate(single, 100 if quick else 1000))]
+    # the same in blocks of calls back to back, each dropping the previous result: a control
+    # loop's pattern (caches warm; the calls above alternate with the others, caches cold)
+    back_to_back = {
+        name: (_repeat(function, count), count)
+        for name, (function, _), count in zip(single, single.values(), (200, 20, 200), strict=True)
+    }
+    out.append(
+        (
+            f"analysis {name}, one configuration, calls back to back",
+            alternate(back_to_back, 20 if quick else 100),
+        )
+    )
     sample = 200 if quick else 2000
     prepared, rtb_prepared = loop.prepare(batch[:sample]), rtb.prepare(batch[:200])
     batched = {

@@ -540,16 +540,8 @@ def _compiled_cells(index, scene, options, length_unit, lengths, relative, base)
         rows = np.flatnonzero(ok)
         if index == "amsi":
             return rows, (values[rows],)
-        # the kernel's U is the sample sum; links that cross an object between their sample
-        # points add their v_0 (docs/theory.md §10), from the same shapes in numpy
-        shaped, chain = _cell_chain(lengths, grid_part, relative, sign)
-        tips = np.empty((*chain.shape[:-1], 3))
-        tips[..., :2] = chain + base[:2]
-        tips[..., 2] = base[2]
-        term = np.zeros(len(grid_part))
-        term[shaped] = scene.link_collision_term(tips)
-        potential, values = potential[rows] + term[rows], values[rows] + gains[1] * term[rows]
-        return rows, (values, energy[rows], potential)
+        # the kernel's U holds the links that cross an object between their sample points too
+        return rows, (values[rows], energy[rows], potential[rows])
 
     return cells
 

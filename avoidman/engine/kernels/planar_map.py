@@ -9,7 +9,7 @@ from numba import njit, prange
 
 from .chain import CHUNK
 from .first import amsi_one, amsi_scratch
-from .potential import potential_one
+from .potential import links_between, potential_one
 
 
 @njit(cache=True, nogil=True)
@@ -93,7 +93,9 @@ def map_rows(
     potential,
     ok,
 ):  # pragma: no cover
-    """Cells lo..hi − 1 of ``grid`` (C, n − 2): reachability, ¹E, U and k_e ¹E + k_u U.
+    """Cells lo..hi − 1 of ``grid`` (C, n − 2): reachability, ¹E, U (the sample sum and the
+    links' collision term, as :func:`~avoidman.engine.kernels.potential.potential_rows`) and
+    k_e ¹E + k_u U.
 
     ``scene`` is the tuple (t, kinds, bounds, starts, data, boundaries, table, margin) of a
     packed scene with at least one object, or has no objects for ¹E alone (U = 0).
@@ -122,6 +124,9 @@ def map_rows(
             u = potential_one(
                 tips, t, kinds, bounds, starts, data, boundaries, table, margin, work, winding
             )
+            hits = links_between(tips, t.shape[0], work[3], kinds, bounds, starts, data)
+            if hits:
+                u += table[0] * hits
         energy[c] = e
         potential[c] = u
         values[c] = ke * e + ku * u
