@@ -90,8 +90,8 @@ def _analysis(name: str, quick: bool) -> list:
     # the same in blocks of calls back to back, each dropping the previous result: a control
     # loop's pattern (caches warm; the calls above alternate with the others, caches cold)
     back_to_back = {
-        name: (_repeat(function, count), count)
-        for name, (function, _), count in zip(single, single.values(), (200, 20, 200), strict=True)
+        label: (_repeat(function, count), count)
+        for (label, (function, _)), count in zip(single.items(), (200, 20, 200), strict=True)
     }
     out.append(
         (
