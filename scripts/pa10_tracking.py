@@ -14,6 +14,9 @@ frame must have been. Without the turn (joint S1's zero along +x in the bundled 
 *behind* the arm, S1 reaches its ±177° limit at about 17 s and the EE falls up to 0.25 m behind
 the path with every controller; ``unturned`` reproduces that for comparison (the path and the
 wall expressed in the unturned base's frame, x, y → −x, −y; figures drawn in the world frame).
+``elbow``: the bundled ``pa10_elbow`` scenario, the same path and wall and a post under the
+elbow's natural path (``avoidman/scenarios/pa10_elbow.toml``), where the controllers differ.
+``--controllers all`` runs every registered controller (``avoidman.control.controller_names()``).
 
 Writes to DIR (default ``out/pa10_tracking/``), per variant and controller
 (``<variant>/<controller>/``): ``log.npz``, ``summary.json``, ``singular_values.png`` (σ of
@@ -43,7 +46,7 @@ from tqdm.auto import tqdm
 
 import avoidman as am
 from avoidman.cli.simulate import controller_hints
-from avoidman.control import make_controller
+from avoidman.control import controller_names, make_controller
 from avoidman.scenario import load_scenario
 from avoidman.scene import Box, Scene
 from avoidman.sim.loop import simulate
@@ -51,8 +54,11 @@ from avoidman.sim.paths import Polyline
 from avoidman.viz import sim_figures
 from avoidman.viz.plots import link_color, new_figure, save_figure
 
-CONTROLLERS = ("none", "single", "multiple", "planning")
-VARIANTS = ("bundled", "unturned")
+#: Every registered controller (the registry's order), the published four first.
+CONTROLLERS = tuple(dict.fromkeys(("none", "single", "multiple", "planning", *controller_names())))
+VARIANTS = ("bundled", "unturned", "elbow")
+#: The scenario each variant is built from.
+SCENARIOS = {"bundled": "pa10_corner", "unturned": "pa10_corner", "elbow": "pa10_elbow"}
 HALF_TURN = np.diag([-1.0, -1.0, 1.0])  # rotation by 180° about z (its own inverse)
 CM = 0.01
 
@@ -72,13 +78,13 @@ class Variant:
 
     @property
     def scenario_name(self) -> str:
-        return f"pa10_corner ({self.name})"
+        return f"{SCENARIOS[self.name]} ({self.name})"
 
 
 def make_variant(name: str) -> Variant:
-    scenario = load_scenario("pa10_corner")
+    scenario = load_scenario(SCENARIOS[name])
     hints = controller_hints(scenario)
-    if name == "bundled":
+    if name in ("bundled", "elbow"):
         return Variant(
             name,
             scenario.robot,
@@ -306,10 +312,16 @@ def plot_ellipsoids(variant: Variant, log, times, path, scale: float = 2.0) -> N
     save_figure(figure, path)
 
 
+def _cm(metres) -> str:
+    return "none (no object)" if metres is None else f"{100 * metres:.1f} cm"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out/pa10_tracking", help="output directory")
-    parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=["multiple"])
+    parser.add_argument(
+        "--controllers", nargs="+", choices=(*CONTROLLERS, "all"), default=["multiple"]
+    )
     parser.add_argument("--variant", choices=(*VARIANTS, "both"), default="bundled")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="seconds (default: 36)")
@@ -318,9 +330,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     out = Path(args.out)
     started = time.perf_counter()
-    variants = VARIANTS if args.variant == "both" else (args.variant,)
+    variants = ("bundled", "unturned") if args.variant == "both" else (args.variant,)
+    controllers = CONTROLLERS if "all" in args.controllers else args.controllers
     report = {}
-    jobs = [(v, c) for v in variants for c in args.controllers]
+    jobs = [(v, c) for v in variants for c in controllers]
     for variant_name, name in tqdm(jobs, desc="runs", disable=args.quiet):
         variant = make_variant(variant_name)
         if args.duration is not None:
@@ -353,7 +366,10 @@ def main(argv=None) -> int:
             f"{summary['max_tracking_error_time_s']:.1f} s, joints at a limit there: "
             f"{summary['joint_at_limit_at_worst']}), saturated steps "
             f"{summary['saturated_steps']}, min S {summary['min_S']:.0f}, mean S "
-            f"{summary['mean_S']:.0f}, wall {summary['wall_time_s']:.1f} s"
+            f"{summary['mean_S']:.0f}, min non-EE clearance "
+            f"{_cm(summary['min_non_ee_clearance_m'])}, first collision "
+            f"{summary['first_collision_time_s']} s (link {summary['first_collision_link']}), "
+            f"wall {summary['wall_time_s']:.1f} s"
         )
         for line in describe(obs) + verdicts(obs):
             print(line)

@@ -5,13 +5,15 @@
 The planar 4-link arm (links of 100 cm) follows A-B-C-D-E-F (five 75 cm segments, 50 s) along
 the lower edge of the overhang with its 75 cm recess (``avoidman/scenarios/planar_steps.toml``)
 with each controller — no preview (minimum norm), single preview (t̃ = 10 s), multiple preview
-(t̃ = 5 s, weights 0.3/0.65/0.05) and the off-line path planning — all from the same start shape
-(the 1-step GA run for 300 generations at A, seeded), at the scenario's rate and gains.
+(t̃ = 5 s, weights 0.3/0.65/0.05), the off-line path planning, and every other controller of the
+registry (``avoidman.control.controller_names()``: the local baselines, the preview QP, the
+oracle, link stoppage) — all from the same start shape (the 1-step GA run for 300 generations at
+A, seeded), at the scenario's rate and gains.
 
 Writes to DIR (default ``out/planar_tracking/``):
 
 - ``<controller>/log.npz``, ``<controller>/summary.json``: every run;
-- ``S_over_time.png`` (the four runs in one figure, symmetric-log scale) and
+- ``S_over_time.png`` (every run in one figure, symmetric-log scale) and
   ``S_over_time_panels.png`` (one panel each, with the tracked S-map peaks behind);
 - ``snapshots_<controller>.png``: the arm with its avoidance ellipses at t = 0, 5, …, 50 s;
 - ``S_maps.png``: the S map over (q1, q2) (1° grid, the better elbow branch per cell) at
@@ -49,14 +51,15 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from avoidman.cli.simulate import controller_hints
-from avoidman.control import make_controller
+from avoidman.control import controller_names, make_controller
 from avoidman.optimize.maps import distribution_map
 from avoidman.scenario import load_scenario
 from avoidman.sim.loop import initial_configuration, simulate
 from avoidman.viz import sim_figures
 from avoidman.viz.plots import new_figure, plot_map, save_figure
 
-CONTROLLERS = ("none", "single", "multiple", "planning")
+#: Every registered controller (the registry's order), the published four first.
+CONTROLLERS = tuple(dict.fromkeys(("none", "single", "multiple", "planning", *controller_names())))
 MARKERS = {"none": "s", "single": "^", "multiple": "o", "planning": "D"}
 COLORS = {
     "none": "tab:gray",
@@ -64,6 +67,11 @@ COLORS = {
     "multiple": "tab:blue",
     "planning": "tab:green",
 }
+for _k, _name in enumerate(n for n in CONTROLLERS if n not in MARKERS):
+    MARKERS[_name] = "vP*Xph<>"[_k % 8]
+    COLORS[_name] = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")[
+        _k % 6
+    ]
 
 
 def run_controllers(scenario, names, seed: int, duration: float, progress: bool = True):
@@ -107,6 +115,7 @@ def outcome_row(log) -> dict:
         "collision_steps": summary["collision_steps"],
         "min_S": summary["min_S"],
         "mean_S": summary["mean_S"],
+        "min_non_ee_clearance_m": summary["min_non_ee_clearance_m"],
         "max_tracking_error_m": summary["max_tracking_error_m"],
         "saturated_steps": summary["saturated_steps"],
         "wall_time_s": summary["wall_time_s"],
@@ -116,7 +125,8 @@ def outcome_row(log) -> dict:
 def format_table(rows) -> str:
     lines = [
         f"{'controller':<10} {'collided':>8} {'first [s]':>9} {'link':>4} {'at (cm)':>14} "
-        f"{'min S':>10} {'mean S':>9} {'max err [m]':>11} {'sat.':>5} {'wall [s]':>8}"
+        f"{'min S':>10} {'mean S':>9} {'clear. [cm]':>11} {'max err [m]':>11} {'sat.':>5} "
+        f"{'wall [s]':>8}"
     ]
     for r in rows:
         first = "-" if r["first_collision_time_s"] is None else f"{r['first_collision_time_s']:.2f}"
@@ -126,7 +136,7 @@ def format_table(rows) -> str:
         lines.append(
             f"{r['controller']:<10} {('yes' if r['collided'] else 'no'):>8} {first:>9} {link:>4} "
             f"{where:>14} {r['min_S']:>10.0f} {r['mean_S']:>9.0f} "
-            f"{r['max_tracking_error_m']:>11.2e} {r['saturated_steps']:>5} "
+            f"{100 * r['min_non_ee_clearance_m']:>11.1f} {r['max_tracking_error_m']:>11.2e} {r['saturated_steps']:>5} "
             f"{r['wall_time_s']:>8.1f}"
         )
     return "\n".join(lines)

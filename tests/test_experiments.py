@@ -74,14 +74,25 @@ def test_planar_experiment_runs_its_first_seconds(tmp_path):
             "--controllers",
             "none",
             "multiple",
+            "preview_qp",
             "--quiet",
         ]
     )
     assert code == 0
     report = json.loads((tmp_path / "outcomes.json").read_text())
-    assert [r["controller"] for r in report["outcomes"]] == ["none", "multiple"]
+    assert [r["controller"] for r in report["outcomes"]] == ["none", "multiple", "preview_qp"]
     for row in report["outcomes"]:
         assert not row["collided"]
         assert row["max_tracking_error_m"] < 1e-3
     for name in ("S_over_time.png", "S_maps.png", "snapshots_multiple.png", "none/log.npz"):
         assert (tmp_path / name).is_file(), name
+
+
+def test_the_experiments_run_every_registered_controller_and_the_elbow_scenario():
+    from avoidman.control import controller_names
+
+    assert set(planar_tracking.CONTROLLERS) == set(controller_names())
+    assert set(pa10_tracking.CONTROLLERS) == set(controller_names())
+    elbow = pa10_tracking.make_variant("elbow")
+    assert [o.name for o in elbow.scene.objects] == ["post", "wall"]
+    assert elbow.scenario_name == "pa10_elbow (elbow)"

@@ -12,7 +12,14 @@ from avoidman.scenario import ScenarioError, available_scenarios, load_scenario
 from avoidman.scene import Box, Polygon
 from avoidman.sim import PA10Path, Polyline
 
-BUNDLED = ("pa10_corner", "pa10_moving", "planar_moving", "planar_popup", "planar_steps")
+BUNDLED = (
+    "pa10_corner",
+    "pa10_elbow",
+    "pa10_moving",
+    "planar_moving",
+    "planar_popup",
+    "planar_steps",
+)
 CORNERS_CM = [[10, 140], [85, 140], [85, 215], [160, 215], [160, 140], [235, 140]]
 
 
@@ -149,7 +156,7 @@ def test_an_unknown_name_lists_the_bundled_scenarios():
         ScenarioError, match=r"unknown scenario 'planar_step'.*did you mean 'planar_steps'"
     ):
         load_scenario("planar_step")
-    with pytest.raises(ScenarioError, match="pa10_corner, pa10_moving, planar_moving"):
+    with pytest.raises(ScenarioError, match="pa10_corner, pa10_elbow, pa10_moving, planar_moving"):
         load_scenario("nothing_like_it")
 
 

@@ -16,7 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..cli.simulate import controller_hints, make_controller
-from ..control import Controller, MultiplePreview
+from ..control import Controller, MultiplePreview, controller_class, controller_names
 from ..engine import use_engine
 from ..scenario import load_scenario
 from ..sim import loop as sim_loop
@@ -28,6 +28,10 @@ from .core import NUMPY_ENGINE, Record, Settings, Timing, compiled_engine
 SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
 MOVING = "planar_moving"
 BUDGETS = {"planar": 1.0e-3, "PA10": 2.5e-3}
+#: The preview QP's period budgets (issue 11: ≤ 2 ms planar, ≤ 5 ms PA10).
+PREVIEW_QP_BUDGETS = {"planar": 2.0e-3, "PA10": 5.0e-3}
+#: Simulated seconds of each registered controller's timed run (at most the experiment's).
+REGISTERED_SPAN_S = 10.0
 
 
 class TimedController(Controller):
@@ -178,6 +182,29 @@ def _baseline_controller(controller: MultiplePreview) -> LoopGAMultiplePreview:
     )
 
 
+def registered_periods_record(label: str, scenario, duration: float, q0) -> Record:
+    """The preview QP's period beside every other registered on-line controller's: each runs
+    ``duration`` s of the scenario from the same start shape (the off-line planners, which plan
+    in ``reset``, are left out)."""
+    hints = controller_hints(scenario)
+    timings = {}
+    for name in controller_names():
+        if not controller_class(name).offline:
+            _, _, periods, _ = timed_run(scenario, make_controller(name, hints), duration, q0=q0)
+            timings[name] = Timing(periods)
+    record = Record(
+        f"control period of each registered controller {label} (per period, preview_qp)",
+        timings.pop("preview_qp"),
+        timings,
+        notes=[
+            f"camera window + command + tracking law, timed inside simulate on {scenario.name}, "
+            f"{duration:g} s from the same q0, every on-line controller of the registry"
+        ],
+    )
+    record.budget_target(PREVIEW_QP_BUDGETS[label], f"preview_qp period {label}")
+    return record
+
+
 def run(settings: Settings, log=print) -> list[Record]:
     periods_records, experiment_records = [], []
     for label, name in SCENARIOS.items():
@@ -225,6 +252,8 @@ def run(settings: Settings, log=print) -> list[Record]:
         )
         record.budget_target(BUDGETS[label], f"multiple-preview period {label}")
         periods_records.append(record)
+        span = min(REGISTERED_SPAN_S, duration)
+        periods_records.append(registered_periods_record(label, scenario, span, q0))
         if name == "planar_steps":
             periods_records.append(moving_world_record(settings, log))
         full = duration >= scenario.duration
