@@ -60,3 +60,19 @@ def test_an_unadopted_server_is_stopped_at_exit():
     while proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert proc.poll() is not None and not server._prestarted
+
+
+def test_importing_avoidman_leaves_the_urdf_tools_for_later():
+    """The URL comes before the heavy imports: ``import avoidman`` does not import yourdfpy
+    (nor trimesh, scipy's spatial tools under it); building a planar URDF does."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, avoidman\n"
+        "print('yourdfpy' in sys.modules, 'trimesh' in sys.modules)\n"
+        "avoidman.load_robot('planar', lengths=[1.0, 1.0, 1.0])\n"
+        "print('yourdfpy' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False", "True"]

@@ -5,10 +5,13 @@ from __future__ import annotations
 import math
 import pathlib
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 from lxml import etree
+
+if TYPE_CHECKING:  # imported where a URDF is built: yourdfpy pulls trimesh and scipy (~1.3 s)
+    import yourdfpy
 
 from .._validation import check_positive, finite_array, shown
 from ..errors import InputError
@@ -63,11 +66,15 @@ def _origin(xyz: Sequence[float] = (0.0, 0.0, 0.0), pitch: float = 0.0) -> np.nd
 
 
 def _material(name: str, rgba: Sequence[float]) -> yourdfpy.Material:
+    import yourdfpy
+
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.asarray(rgba, dtype=float)))
 
 
 def _arm_link(k: int, length: float, radius: float) -> yourdfpy.Link:
     """Link ``link_k``: a cylinder along local +x from 0 to ``length``, a sphere at its joint."""
+    import yourdfpy
+
     rod = yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=length))
     ball = yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=1.3 * radius))
     rod_origin = _origin((length / 2.0, 0.0, 0.0), _PITCH_Z_ONTO_X)
@@ -158,6 +165,8 @@ def planar_urdf(
             up to :data:`MAX_LINK_LENGTH`, if ``radius`` or ``velocity_limit`` is not finite and
             positive, or if ``name`` is empty.
     """
+    import yourdfpy
+
     arr = _validate_lengths(lengths)
     if not isinstance(name, str) or not name:
         raise InputError(f"name must be a non-empty string, got {name!r}", name="name")
