@@ -11,9 +11,9 @@ import numpy as np
 
 from . import engine
 from . import nullspace as ns
-from ._validation import check_links
+from ._validation import check_links, shown
 from .errors import InputError
-from .kinematics import Robot
+from .kinematics import Robot, check_robot
 
 
 class SingularityWarning(UserWarning):
@@ -112,9 +112,13 @@ class AvoidanceAnalysis:
 
         Args:
             link: 1-based link number.
-            index: position in the batch, for batched analyses.
+            index: position in the batch, for batched analyses (an int for a 1-D batch).
+
+        Raises:
+            InputError: a bad link number, or an index that is not one position of the batch.
         """
         (link,) = check_links([link], self.robot.n)
+        index = self._batch_index(index)
         rank = int(self.rank[(*index, link - 1)])
         return ns.Ellipsoid(
             radii=self.singular_values[(*index, link - 1)][:rank].copy(),
@@ -122,6 +126,20 @@ class AvoidanceAnalysis:
             center=np.zeros(self.robot.m),
             kind=str(self.kind[(*index, link - 1)]),
         )
+
+    def _batch_index(self, index) -> tuple[int, ...]:
+        """``index`` as one position of the batch (shape ``rank.shape[:-1]``)."""
+        batch = self.rank.shape[:-1]
+        position = (index,) if isinstance(index, (int, np.integer)) else index
+        ok = isinstance(position, tuple) and len(position) == len(batch)
+        ok = ok and all(
+            isinstance(k, (int, np.integer)) and not isinstance(k, bool) and -b <= k < b
+            for k, b in zip(position, batch, strict=False)
+        )
+        if not ok:
+            what = f"a position in the batch of shape {batch}" if batch else "() (no batch)"
+            raise InputError(f"must be {what}, got {shown(index)}", name="index")
+        return tuple(int(k) for k in position)
 
 
 def _from_stage(robot, q, stage, tips, jacobians, rtol) -> AvoidanceAnalysis:
@@ -312,7 +330,7 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    robot.require_redundant()
+    check_robot(robot).require_redundant()
     if _plain_configuration(q, robot.n) and engine.compiled():
         return _compiled_single(robot, q, rtol, out)
     q = robot.check_q(q)
@@ -358,7 +376,7 @@ def plural(
     order = check_links(order, robot.n, "order link")
     if len(set(order)) != len(order):
         raise InputError(f"order must not repeat a link, got {order}", name="order")
-    robot.require_redundant()
+    check_robot(robot).require_redundant()
     q = robot.check_q(q)
     tips, jacobians = robot.kinematics(q)
     stages = ns.plural_avoidance_matrices(jacobians, order, rtol)

@@ -30,6 +30,13 @@ class InputError(AvoidmanError, ValueError):
         )
 
 
+class WrongTypeError(InputError, TypeError):
+    """A value of the wrong kind (a scene that is not a Scene, a name that is not a string).
+
+    Also a ``TypeError``, so ``except TypeError`` keeps working.
+    """
+
+
 class ResourceLimitError(InputError):
     """A request that would need more memory or time than the stated bound allows.
 
@@ -133,4 +140,5 @@ __all__ = [
     "ScenarioError",
     "UnreachableError",
     "ViewerError",
+    "WrongTypeError",
 ]

@@ -111,9 +111,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FrameNotFound, InputError, ScenarioError
+from .control.registry import controller_parameters
+from .errors import FrameNotFound, InputError, ResourceLimitError, RobotLoadError, ScenarioError
 from .kinematics import Robot, load_robot
 from .kinematics.tasks import TASK_ROWS
+from .optimize.ga import MAX_POPULATION
 from .scene import (
     Box,
     ConstantVelocity,
@@ -126,9 +128,12 @@ from .scene import (
     Sphere,
     Waypoints,
 )
+from .scene.link_points import MAX_POINTS_PER_LINK
 from .scene.scene import DEFAULT_THICKNESS
 from .scene.shells import PUBLISHED_VALUES
+from .sim.checks import check_path_speed, simulation_steps
 from .sim.fov import PathFieldOfView
+from .sim.loop import DEFAULT_RATE_HZ
 from .sim.paths import PA10Path, Polyline, first_time, path_reach_violation, path_times
 from .sim.paths import Path as EEPath
 
@@ -136,6 +141,9 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
+
+#: The largest scenario file read (bytes).
+MAX_SCENARIO_BYTES = 10_000_000
 
 UNITS = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 """Named length units, as units per metre."""
@@ -247,8 +255,8 @@ def scenario_file(name_or_path: str | os.PathLike) -> str:
     """The file a name or path refers to (bundled names → ``avoidman/scenarios/<name>.toml``).
 
     Raises:
-        ScenarioError: An unknown bundled name (the message lists the bundled scenarios).
-        FileNotFoundError: A path that does not exist.
+        ScenarioError: An unknown bundled name (the message lists the bundled scenarios), or a
+            path that does not name a file.
     """
     key = os.fspath(name_or_path)
     looks_like_path = (
@@ -260,7 +268,8 @@ def scenario_file(name_or_path: str | os.PathLike) -> str:
     if looks_like_path:
         path = Path(key).expanduser()
         if not path.is_file():
-            raise FileNotFoundError(f"scenario file not found: {path}")
+            problem = "is a directory, not a file" if path.is_dir() else "no such file"
+            raise ScenarioError(problem, file=os.fspath(path))
         return os.fspath(path)
     entry = _bundled_dir() / f"{key}.toml"
     if not entry.is_file():
@@ -285,16 +294,28 @@ def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     Raises:
         ScenarioError: The file is not valid TOML, is malformed (unknown or missing keys, wrong
             types or values) or inconsistent (unknown robot, a path of the wrong dimension or out
-            of reach, ...); the message names the file, the key and the problem.
-        FileNotFoundError: A path that does not exist.
+            of reach, ...), or cannot be read; the message names the file, the key and the
+            problem.
     """
     file = scenario_file(name_or_path)
     try:
+        if os.path.getsize(file) > MAX_SCENARIO_BYTES:
+            raise ResourceLimitError(
+                "scenario file size", os.path.getsize(file), MAX_SCENARIO_BYTES, "bytes"
+            )
         text = Path(file).read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"not UTF-8 text ({exc.reason})", file=file) from exc
+    except ResourceLimitError as exc:
+        raise ScenarioError(str(exc), file=file) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot be read ({exc.strerror})", file=file) from None
     try:
         data = tomllib.loads(text)
+    except RecursionError:
+        raise ScenarioError(
+            "invalid TOML: arrays or tables nested too deeply to read", file=file
+        ) from None
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
         line = int(match.group(1)) if match else None
@@ -364,11 +385,13 @@ class _Reader:
             raise self.error(key, f"must be >= 0, got {value!r}")
         return number
 
-    def integer(self, value, key: str, minimum: int) -> int:
+    def integer(self, value, key: str, minimum: int, limit: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"must be an integer, got {_type_name(value)}: {value!r}")
         if value < minimum:
             raise self.error(key, f"must be >= {minimum}, got {value!r}")
+        if limit is not None and value > limit:
+            raise self.error(key, f"{value!r} is beyond the bound of {limit}")
         return int(value)
 
     def numbers(self, value, key: str, *, size=None, min_size=1) -> np.ndarray:
@@ -445,6 +468,11 @@ class _Reader:
         else:
             duration = path.duration
         controller = self.controller(data.get("controller", {}), robot)
+        try:
+            simulation_steps(duration, 1.0 / controller.get("rate", DEFAULT_RATE_HZ))
+        except ResourceLimitError as exc:
+            key = "controller.rate" if "rate" in controller else "scenario.duration"
+            raise self.error(key, exc.problem) from None
         fov = self.camera(data.get("camera"), controller)
         self.consistency(robot, objects, path, duration)
         return Scenario(
@@ -535,9 +563,10 @@ class _Reader:
             key = "robot.ee_frame" if exc.name == kwargs.get("ee_frame") else "robot.tip_frames"
             raise self.error(key, str(exc)) from exc
         except InputError as exc:
-            key = f"robot.{exc.name}" if exc.name in ("task", "lengths", "tip_frames") else None
+            field = (exc.name or "").split(" ")[0]  # "lengths (joint count)" is about lengths
+            key = f"robot.{field}" if field in ("task", "lengths", "tip_frames") else None
             raise self.error(key or "robot.name", str(exc)) from exc
-        except ValueError as exc:
+        except RobotLoadError as exc:
             raise self.error("robot.name", str(exc)) from exc
         if any(r > 2 for r in robot.task_rows):
             raise self.error(
@@ -547,7 +576,7 @@ class _Reader:
             )
         try:
             robot.require_redundant()
-        except ValueError as exc:
+        except InputError as exc:
             raise self.error("robot.name", str(exc)) from exc
         return robot
 
@@ -561,7 +590,9 @@ class _Reader:
             values = tuple(self.numbers(section["values"], "shells.values").tolist())
         per_link = 10
         if "points_per_link" in section:
-            per_link = self.integer(section["points_per_link"], "shells.points_per_link", 2)
+            per_link = self.integer(
+                section["points_per_link"], "shells.points_per_link", 2, MAX_POINTS_PER_LINK
+            )
         try:
             shells = PotentialShells(float(self.length(thickness)), values)
         except ValueError as exc:
@@ -737,12 +768,17 @@ class _Reader:
                     raise self.error(f"{key}.rotation", f"must be 3 x 3, got {rotation.shape}")
             try:
                 return Box(center, self.length(size), rotation, name=name)
-            except ValueError as exc:
-                raise self.error(f"{key}.rotation", str(exc)) from exc
+            except InputError as exc:
+                field = exc.name if exc.name in ("center", "size") else "rotation"
+                raise self.error(f"{key}.{field}", str(exc)) from exc
         if kind == "sphere":
             center = self.length(self.numbers(value["center"], f"{key}.center", size=3))
             radius = self.number(value["radius"], f"{key}.radius", positive=True)
-            return Sphere(center, float(self.length(radius)), name=name)
+            try:
+                return Sphere(center, float(self.length(radius)), name=name)
+            except InputError as exc:
+                field = exc.name if exc.name in ("center", "radius") else "radius"
+                raise self.error(f"{key}.{field}", str(exc)) from exc
         vertices = self.rows(value["vertices"], f"{key}.vertices", width=3, min_rows=4)
         triangles = self.rows(
             value["triangles"], f"{key}.triangles", width=3, min_rows=4, integer=True
@@ -802,7 +838,11 @@ class _Reader:
         else:
             duration = self.number(value["duration"], "path.duration", positive=True)
             speed = float(np.sum(steps)) / duration
-        return Polyline(points, speed)
+        try:
+            return Polyline(points, speed)
+        except InputError as exc:
+            key = "path.points" if exc.name in ("points", "path points") else "path.speed"
+            raise self.error(key, exc.problem) from None
 
     def controller(self, value, robot: Robot) -> dict[str, Any]:
         section = self.table(value, "controller", _CONTROLLER)
@@ -834,7 +874,9 @@ class _Reader:
                 else:
                     out[name] = self.number(raw, key, nonnegative=True)
         if "population" in section:
-            out["population"] = self.integer(section["population"], "controller.population", 2)
+            out["population"] = self.integer(
+                section["population"], "controller.population", 2, MAX_POPULATION
+            )
         if "seed" in section:
             out["seed"] = self.integer(section["seed"], "controller.seed", 0)
         if "window" in out:
@@ -845,7 +887,8 @@ class _Reader:
                     f"the preview t* = t + {out['single_horizon']:g} s lies beyond the camera "
                     f"window of {window:g} s",
                 )
-            reach = out.get("multiple_horizon", 0.0) * len(out.get("weights", (1.0,)))
+            weights = out.get("weights", controller_parameters("multiple")["weights"])
+            reach = out.get("multiple_horizon", 0.0) * len(weights)
             if reach > window:
                 raise self.error(
                     "controller.multiple_horizon",
@@ -864,6 +907,11 @@ class _Reader:
         violation = path_reach_violation(robot, path, duration)
         if violation is not None:
             raise self.error("path", violation.describe(self.unit, self.unit_name))
+        try:
+            check_path_speed(robot, path, duration)
+        except InputError as exc:
+            key = "path.type" if isinstance(path, PA10Path) else "path.speed"
+            raise self.error(key, exc.problem) from None
         times = path_times(path, duration)
         # The points of the arm that no joint moves (the base) must be outside every object.
         q = np.vstack([np.zeros(robot.n), robot.random_configurations(8, 0)])
@@ -875,7 +923,7 @@ class _Reader:
             def inside(t: np.ndarray, entry=entry) -> np.ndarray:
                 points = self.embed(robot, path.position(t))
                 if not entry.moving:
-                    return entry.shape._signed_distance(points) <= 0.0
+                    return entry.shape.signed_distance(points) <= 0.0
                 return np.array(
                     [self.contains(entry, tk, p[None])[0] for tk, p in zip(t, points, strict=True)]
                 )
@@ -907,7 +955,7 @@ class _Reader:
             raise self.error("objects", exc.problem) from exc
         if shape is None:
             return np.zeros(len(points), dtype=bool)
-        return shape._signed_distance(points) <= 0.0
+        return shape.signed_distance(points) <= 0.0
 
     @staticmethod
     def embed(robot: Robot, points: np.ndarray) -> np.ndarray:

@@ -60,7 +60,9 @@ from tqdm.auto import tqdm
 
 import avoidman as am
 from avoidman.analysis import SingularityWarning
+from avoidman.cli.output import check_output_dir, check_output_file
 from avoidman.control import make_controller
+from avoidman.errors import InputError
 from avoidman.scene import PotentialShells, Scene, Sphere
 from avoidman.sim import FunctionPath, simulate
 from avoidman.viz.plots import draw_planar_arm, link_color, new_figure, save_figure
@@ -329,8 +331,13 @@ def main(argv=None) -> int:
         parser.error(f"--duration must be a positive number of seconds, got {args.duration}")
     if args.scan:
         return scan(args.case, args.scan, args.duration, progress=not args.quiet)
-    out = Path(args.out or f"out/stoppage/{args.case}")
-    out.mkdir(parents=True, exist_ok=True)
+    try:  # every output path checked before the run
+        out = check_output_dir(args.out or f"out/stoppage/{args.case}", "--out")
+        for option, file in (("--json", args.json), ("--export-html", args.export_html)):
+            if file:
+                check_output_file(file, option)
+    except InputError as error:
+        parser.error(str(error))
     center = np.array(CASES[args.case])
     viewer = None
     if args.export_html:

@@ -160,8 +160,8 @@ def test_an_unknown_name_lists_the_bundled_scenarios():
         load_scenario("nothing_like_it")
 
 
-def test_a_missing_file_is_a_file_not_found_error(tmp_path):
-    with pytest.raises(FileNotFoundError, match=r"no_such\.toml"):
+def test_a_missing_file_is_a_scenario_error_naming_it(tmp_path):
+    with pytest.raises(ScenarioError, match=r"no_such\.toml: no such file"):
         load_scenario(tmp_path / "no_such.toml")
 
 

@@ -20,6 +20,7 @@ from typing import ClassVar
 import numpy as np
 import pinocchio as pin
 
+from .._validation import check_choice
 from ..kinematics import Robot
 from ..nullspace import DEFAULT_RTOL
 from ..optimize.parametrization import Parametrization
@@ -262,8 +263,7 @@ class RTBLoop:
     }
 
     def __init__(self, robot: Robot, engine: str = "dh") -> None:
-        if engine not in self.NAMES:
-            raise ValueError(f"engine must be 'dh' or 'ets', got {engine!r}")
+        check_choice(engine, self.NAMES, "engine")
         self.robot = robot
         self.engine = engine
         self.name = self.NAMES[engine]

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -106,7 +108,9 @@ class Settings:
     def named(cls, name: str) -> Settings:
         factories = {"full": cls.full, "quick": cls.quick, "tiny": cls.tiny}
         if name not in factories:
-            raise ValueError(f"unknown settings {name!r}; choose one of {sorted(factories)}")
+            raise InputError(
+                f"unknown settings {name!r}; choose one of {sorted(factories)}", name="settings"
+            )
         return factories[name]()
 
 

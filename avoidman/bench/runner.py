@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
+from ..errors import InputError
 from .core import Record, Settings
 
 #: Workload families, in the order they run: name → module with ``run(settings, log)``.
@@ -26,12 +27,14 @@ def run_all(settings: Settings, families: Sequence[str] = FAMILIES, log=print) -
         log: where progress lines go.
 
     Raises:
-        ValueError: an unknown family.
+        InputError: an unknown family.
         AssertionError: two implementations of a workload disagree.
     """
     unknown = sorted(set(families) - set(FAMILIES))
     if unknown:
-        raise ValueError(f"unknown workload families {unknown}; choose from {list(FAMILIES)}")
+        raise InputError(
+            f"unknown workload families {unknown}; choose from {list(FAMILIES)}", name="families"
+        )
     records: list[Record] = []
     for family in FAMILIES:
         if family in families:

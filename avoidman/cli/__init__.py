@@ -1,4 +1,8 @@
-"""The ``avoidman`` command: one sub-command per module of this package."""
+"""The ``avoidman`` command: one sub-command per module of this package.
+
+Error policy: bad input (an :class:`~avoidman.errors.AvoidmanError`, or a command line argparse
+refuses) prints one line on stderr and exits 2; anything else is a bug and shows its traceback.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +10,30 @@ import argparse
 import importlib
 import sys
 
+from ..errors import AvoidmanError
+
 #: Sub-command modules; each defines ``register(subparsers)`` that adds its parser and sets
 #: ``handler`` (a function of the parsed arguments returning an exit code).
 COMMANDS = ("robots", "analyze", "map", "simulate", "view", "demo", "sweep")
 
+#: Exit code of bad input.
+USAGE_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: ``avoidman <command>: error: ...``."""
+
+    def error(self, message: str):
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {one_line(message)} (see {self.prog} -h)\n")
+
+
+def one_line(text: object) -> str:
+    """``text`` on a single line (a message that spans lines is joined with spaces)."""
+    return " ".join(str(text).split())
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="avoidman",
         description="Avoidance manipulability of redundant robot arms, on Pinocchio.",
     )
@@ -24,15 +45,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script; errors in the input become one-line messages."""
+    """Entry point of the console script; the exit code.
+
+    Bad input — an :class:`~avoidman.errors.AvoidmanError` or an argument argparse refuses — is
+    one line on stderr and exit code 2; any other exception is a bug and propagates (traceback).
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # argparse: --help (0) or a refused argument (2)
+        return stop.code if isinstance(stop.code, int) else USAGE_ERROR
     try:
         return int(args.handler(args) or 0)
-    except (ValueError, FileNotFoundError, KeyError) as error:
-        message = error.args[0] if error.args else str(error)
-        print(f"avoidman {args.command}: error: {message}", file=sys.stderr)
-        return 2
+    except AvoidmanError as error:
+        print(f"avoidman {args.command}: error: {one_line(error)}", file=sys.stderr)
+        return USAGE_ERROR
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

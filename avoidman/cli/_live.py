@@ -1,17 +1,15 @@
-"""The live view's command-line options (port, pacing, hold, browser) and output-path checks."""
+"""The live view's command-line options: port, pacing, hold, browser."""
 
 from __future__ import annotations
 
 import contextlib
 import math
-import os
 import signal
 import sys
-import tempfile
 import threading
-from pathlib import Path
 
 from ..errors import InputError, ViewerError
+from .output import check_output_dir, check_output_file  # noqa: F401 - the commands' checks
 
 
 def add_port_options(parser) -> None:
@@ -68,39 +66,6 @@ def check_live_options(args) -> None:
     speed = getattr(args, "speed", None)
     if speed is not None and (not math.isfinite(speed) or speed <= 0):
         raise InputError(f"must be a finite positive number, got {speed}", name="--speed")
-
-
-def check_output_dir(path, option: str) -> Path:
-    """Make sure an output directory exists and can be written, before the run starts.
-
-    Raises:
-        InputError: the path is a file, or the directory cannot be created or written.
-    """
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{path} is an existing file, not a directory", name=option)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as error:
-        raise InputError(f"cannot write in {path} ({error.strerror})", name=option) from None
-    return path
-
-
-def check_output_file(path, option: str) -> Path:
-    """Make sure an output file can be written (its directory created), before the run starts.
-
-    Raises:
-        InputError: the path is a directory, or its directory cannot be created or written.
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise InputError(f"{path} is a directory, not a file", name=option)
-    if path.exists() and not os.access(path, os.W_OK):
-        raise InputError(f"cannot write {path} (not writable)", name=option)
-    check_output_dir(path.parent, option)
-    return path
 
 
 @contextlib.contextmanager

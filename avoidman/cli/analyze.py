@@ -69,12 +69,18 @@ def parse_order(values, n: int) -> list[int]:
 
 
 def robot_from_argument(text: str, task: str | None = None, ee_frame: str | None = None):
-    """``planar:1,1,1,1`` loads a planar arm with those lengths; anything else goes to load_robot."""
+    """``planar:1,1,1,1`` loads a planar arm with those lengths; anything else goes to load_robot.
+
+    Raises:
+        InputError: planar lengths that are not numbers (load_robot checks the rest).
+    """
     if text.startswith("planar:"):
         try:
             lengths = [float(x) for x in text.split(":", 1)[1].split(",")]
-        except ValueError as error:
-            raise ValueError(f"planar lengths must be numbers, got {text!r}") from error
+        except ValueError:
+            raise InputError(
+                f"planar lengths must be numbers in metres, got {text!r}", name="ROBOT"
+            ) from None
         return load_robot("planar", lengths=lengths, task=task, load_geometry=False)
     return load_robot(text, task=task, ee_frame=ee_frame, load_geometry=False)
 

@@ -58,6 +58,7 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
     from .simulate import (
         controller_hints,
         make_controller,
+        run_options,
         run_scenario,
         scenario_viewer,
         write_figures,
@@ -65,6 +66,7 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
 
     scenario_name, controller_name = DEMOS[args.which]
     scenario = load_scenario(scenario_name)
+    options = run_options(scenario, args)  # checked before the viewer starts
     controller = make_controller(controller_name, controller_hints(scenario))
     viewer = scenario_viewer(
         scenario, live=args.viewer, port=args.port, open_browser=args.open, quiet=quiet_viewer
@@ -74,7 +76,7 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
             viewer.pace(args.speed)
         viewer.start_recording(fps=30)
         with _live.stop_on_interrupt() as stop:
-            log = run_scenario(scenario, controller, args, viewer, stop=stop)
+            log = run_scenario(scenario, controller, args, viewer, stop, options)
         viewer.stop_recording(play_live=True)
         log.save(out)
         figures = write_figures(scenario, log, out)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
+from .._validation import check_count, finite_array
+from ..errors import InputError, UnreachableError
+from . import output
 from .analyze import robot_from_argument
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -48,25 +49,54 @@ def register(subparsers) -> None:
 def _scene(name: str | None):
     if name is None:
         return None
-    try:
-        from ..scenario import load_scenario
-    except ImportError as error:  # pragma: no cover - scenarios ship with the package
-        raise ValueError("scenarios are not available in this version of avoidman") from error
+    from ..scenario import load_scenario
+
     return load_scenario(name).scene.at(0.0)  # a moving world as it is at t = 0
+
+
+def image_suffixes() -> tuple[str, ...]:
+    """The file suffixes matplotlib writes (``.png``, ``.pdf``, ``.svg``, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(f".{kind}" for kind in FigureCanvasBase.get_supported_filetypes())
+
+
+def check_target(robot, target) -> None:
+    """Refuse a target outside the arm's reach (:func:`avoidman.sim.paths.reach_bounds`: the
+    annulus max(0, 2 max l − Σ l) ≤ ‖r‖ ≤ Σ l of a planar arm).
+
+    Raises:
+        UnreachableError: the target lies outside it (naming ``--target``).
+    """
+    from ..sim.paths import reach_bounds
+
+    if robot.planar_lengths is None:
+        return  # distribution_map refuses a non-planar robot itself
+    reach = reach_bounds(robot)
+    distance = float(reach.distance(target))
+    if not reach.inner - 1e-12 <= distance <= reach.outer + 1e-12:
+        raise UnreachableError(
+            f"the EE of {robot.name} reaches {reach.inner:g} m to {reach.outer:g} m from its base; "
+            f"the target ({', '.join(f'{x:g}' for x in target)}) m is {distance:g} m away",
+            name="--target",
+        )
 
 
 def run(args) -> int:
     from ..optimize.maps import distribution_map
     from ..viz.plots import draw_planar_arm, draw_scene, new_figure, plot_map, save_figure
 
+    out = output.check_output_file(args.out, "--out", image_suffixes())
+    check_count(args.peaks, "--peaks")
     unit = UNITS[args.unit]
+    target = finite_array(args.target, "--target") * unit
     robot = robot_from_argument(args.robot)
     scene = _scene(args.scenario)
     if args.index == "amsip" and scene is None:
-        raise ValueError("--index amsip needs --scenario (the working objects and shells)")
-    if args.peaks < 0:
-        raise ValueError(f"--peaks must be >= 0, got {args.peaks}")
-    target = np.array(args.target) * unit
+        raise InputError(
+            "--index amsip needs --scenario (the working objects and shells)", name="--scenario"
+        )
+    check_target(robot, target)
     dmap = distribution_map(
         robot,
         target,
@@ -78,6 +108,12 @@ def run(args) -> int:
         length_unit=unit,
         progress=not args.no_progress,
     )
+    if not dmap.reachable.any():
+        raise UnreachableError(
+            f"no cell of the {args.step:g}-degree grid puts the EE on the target "
+            f"{tuple(args.target)} {args.unit}",
+            name="--target",
+        )
     peaks = dmap.peaks(args.peaks) if args.peaks else []
     figure = new_figure(12.0, 5.0)
     map_axes, arm_axes = figure.subplots(1, 2)
@@ -89,8 +125,6 @@ def run(args) -> int:
         arm_axes.set_title(f"peak 1: {peaks[0].value:.6g}")
     arm_axes.set_xlabel(f"x [{args.unit}]")
     arm_axes.set_ylabel(f"y [{args.unit}]")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     save_figure(figure, out)
 
     print(dmap)

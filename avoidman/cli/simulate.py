@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import check_positive, check_seed
 from ..control.registry import make_controller  # the registry's; re-exported for callers
 
 
@@ -31,11 +32,18 @@ def register(subparsers) -> None:
     _live.add_pace_options(parser)
     _live.add_hold_options(parser, "the run (with --viewer)")
     _live.add_port_options(parser)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
+    add_run_options(parser)
     parser.add_argument("--stop-on-collision", action="store_true")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
+
+
+def add_run_options(parser) -> None:
+    """``--seed`` and ``--duration`` (both commands that run a scenario)."""
+    parser.add_argument(
+        "--seed", type=int, default=None, help="RNG seed (default: the scenario's, else 0)"
+    )
+    parser.add_argument("--duration", type=float, default=None, help="seconds (default: all)")
 
 
 def controller_hints(scenario) -> dict:
@@ -61,29 +69,54 @@ def write_figures(scenario, log, out: Path) -> list[Path]:
     return figures
 
 
-def run_scenario(scenario, controller, args, viewer=None, stop=None):
-    """``simulate`` on a loaded scenario with the command-line options both commands share."""
-    from ..sim.loop import simulate
+def run_options(scenario, args) -> dict:
+    """The loop's options from the scenario's hints and the command line, checked before any
+    work starts: ``duration``, ``seed``, ``dt`` and ``kp`` (those the scenario sets).
+
+    ``--seed`` wins over the scenario's ``[controller] seed`` (default 0); ``--duration`` over
+    its duration.
+
+    Raises:
+        InputError: a ``--duration`` that is not a finite positive number, a negative
+            ``--seed``.
+        ResourceLimitError: more control periods than the loop's bound (rate × duration).
+    """
+    from ..sim.checks import simulation_steps
+    from ..sim.loop import DEFAULT_RATE_HZ
 
     hints = controller_hints(scenario)
-    timing = {"dt": 1.0 / hints["rate"]} if "rate" in hints else {}
+    options = {"duration": scenario.duration, "seed": hints.get("seed", 0)}
+    if args.duration is not None:
+        options["duration"] = check_positive(args.duration, "--duration", "seconds")
+    if args.seed is not None:
+        options["seed"] = check_seed(args.seed, "--seed", optional=False)
+    if "rate" in hints:
+        options["dt"] = 1.0 / hints["rate"]
     if "kp" in hints:
-        timing["kp"] = hints["kp"]
+        options["kp"] = hints["kp"]
+    name = "--duration" if args.duration is not None else "duration"
+    simulation_steps(options["duration"], options.get("dt", 1.0 / DEFAULT_RATE_HZ), name)
+    return options
+
+
+def run_scenario(scenario, controller, args, viewer=None, stop=None, options=None):
+    """``simulate`` on a loaded scenario with the command-line options both commands share
+    (``options``: :func:`run_options`, computed here when not given)."""
+    from ..sim.loop import simulate
+
     return simulate(
         scenario.robot,
         scenario.path,
         controller,
         scene=scenario.scene,
-        duration=args.duration if args.duration is not None else scenario.duration,
         index_kwargs=scenario.index_kwargs,
-        seed=args.seed,
         stop_on_collision=getattr(args, "stop_on_collision", False),
         viewer=viewer,
         progress=not args.quiet,
         scenario_name=scenario.name,
         fov=scenario.fov,
         stop=stop,
-        **timing,
+        **(run_options(scenario, args) if options is None else options),
     )
 
 
@@ -107,13 +140,14 @@ def scenario_viewer(
 
 def run(args) -> int:
     from ..scenario import load_scenario
-    from . import _live
+    from . import _live, output
 
     _live.check_live_options(args)
-    _live.check_output_dir(args.out, "--out")
+    output.check_output_dir(args.out, "--out")
     if args.export_html:
-        _live.check_output_file(args.export_html, "--export-html")
+        output.check_output_file(args.export_html, "--export-html")
     scenario = load_scenario(args.scenario)
+    options = run_options(scenario, args)
     controller = make_controller(args.controller, controller_hints(scenario))
     viewer = None
     if args.viewer or args.export_html:
@@ -123,7 +157,7 @@ def run(args) -> int:
         viewer.start_recording(fps=30)
     try:
         with _live.stop_on_interrupt() as stop:
-            log = run_scenario(scenario, controller, args, viewer, stop=stop)
+            log = run_scenario(scenario, controller, args, viewer, stop, options)
         out = log.save(args.out)
         figures = write_figures(scenario, log, out)
         if viewer is not None:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _live
+from .._validation import check_finite
+from ..errors import InputError
+from . import _live, output
 
 
 def register(subparsers) -> None:
@@ -61,15 +63,16 @@ def parse_q(values: list[str], n: int, degrees: bool) -> np.ndarray:
     """Joint values from the command line ("0.1 0.2" or "0.1,0.2"), in radians.
 
     Raises:
-        ValueError: not numbers, or not n of them.
+        InputError: not finite real numbers, or not n of them (naming ``--q``).
     """
     parts = [p for v in values for p in v.replace(",", " ").split()]
     try:
         q = np.array([float(p) for p in parts])
     except ValueError:
-        raise ValueError(f"--q must be numbers, got {' '.join(values)!r}") from None
+        raise InputError(f"must be numbers, got {' '.join(values)!r}", name="--q") from None
     if q.shape != (n,):
-        raise ValueError(f"--q needs {n} joint values for this robot, got {q.size}")
+        raise InputError(f"needs {n} joint values for this robot, got {q.size}", name="--q")
+    check_finite(q, "--q")
     return np.radians(q) if degrees else q
 
 
@@ -90,7 +93,7 @@ def run(args) -> int:
 
     _live.check_live_options(args)
     if args.export_html:
-        _live.check_output_file(args.export_html, "--export-html")
+        output.check_output_file(args.export_html, "--export-html")
     robot = load_robot(args.robot)
     q = parse_q(args.q, robot.n, args.deg)
     analysis = stage_to_show(robot, q, args.order)

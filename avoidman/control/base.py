@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from ..errors import InputError
+
 if TYPE_CHECKING:  # pragma: no cover
     from ..kinematics import Robot
     from ..sim.window import PreviewWindow
@@ -76,7 +78,9 @@ class LoopState:
         """
         q = robot.check_q(q, "q").astype(float)
         if q.ndim != 1:
-            raise ValueError(f"q must be one configuration of shape ({robot.n},), got {q.shape}")
+            raise InputError(
+                f"q must be one configuration of shape ({robot.n},), got {q.shape}", name="q"
+            )
         tips, jacobians = robot.kinematics(q)
         return cls.from_kinematics(robot, q, tips, jacobians, target, target_velocity, kp)
 
@@ -90,7 +94,8 @@ class LoopState:
         velocity = (
             np.zeros(robot.m) if target_velocity is None else np.asarray(target_velocity, float)
         )
-        return cls(q, tips, jacobians, ee_position, jacobians[-1], target, velocity, float(kp))
+        gain = float(kp) if np.ndim(kp) == 0 else np.asarray(kp, dtype=float)  # K_p: one or m
+        return cls(q, tips, jacobians, ee_position, jacobians[-1], target, velocity, gain)
 
     @property
     def ee_error(self) -> np.ndarray:
@@ -136,7 +141,7 @@ class Command:
 
     def __post_init__(self) -> None:
         if self.null_velocity is not None and self.joint_velocity is not None:
-            raise ValueError("a Command holds a null_velocity or a joint_velocity, not both")
+            raise InputError("a Command holds a null_velocity or a joint_velocity, not both")
 
     def __repr__(self) -> str:
         kind = "null" if self.joint_velocity is None else "joint"

@@ -7,10 +7,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._validation import check_positive, finite_array
+from .._validation import check_count, check_positive, finite_array, shown
 from ..errors import InputError
 from ..kinematics.symmetry import shape_symmetries
-from ..optimize.ga import OneStepGA
+from ..optimize.ga import MAX_POPULATION, OneStepGA
 from .base import Command, ControlContext, Controller
 from .law import shape_error
 from .registry import register_controller
@@ -117,8 +117,11 @@ class MultiplePreview(Controller):
         self.step_ahead = check_positive(horizon, "horizon", "seconds")
         self.weights = weights / weights.sum()
         self.horizon = self.step_ahead * weights.size
+        gains = finite_array(kv, "kv")
+        if gains.ndim > 1 or np.any(gains < 0.0):
+            raise InputError(f"must be a number >= 0 or one per joint, got {shown(kv)}", name="kv")
         self.kv = kv
-        self.population = population
+        self.population = check_count(population, "population", minimum=2, limit=MAX_POPULATION)
         self.elite = elite
         self.ga_options = {"mutation_scale": mutation_scale, "immigrants": immigrants, **ga_options}
 
@@ -143,7 +146,12 @@ class MultiplePreview(Controller):
             **self.ga_options,
         )
         self.symmetries = shape_symmetries(context.robot)
-        self.kv_vector = np.broadcast_to(np.asarray(self.kv, dtype=float), (context.robot.n,))
+        gains = np.asarray(self.kv, dtype=float)
+        if gains.ndim == 1 and gains.size != context.robot.n:
+            raise InputError(
+                f"needs one gain per joint ({context.robot.n}), got {gains.size}", name="kv"
+            )
+        self.kv_vector = np.broadcast_to(gains, (context.robot.n,))
 
     def future_times(self, t: float) -> np.ndarray:
         return t + self.step_ahead * np.arange(1, self.weights.size + 1)

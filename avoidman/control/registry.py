@@ -27,12 +27,12 @@ def register_controller(cls: type[Controller]) -> type[Controller]:
     """Register a controller class under ``cls.name`` (usable as a class decorator).
 
     Raises:
-        ValueError: another class is registered under that name.
+        InputError: another class is registered under that name.
     """
     name = cls.name
     known = _REGISTRY.get(name)
     if known is not None and known is not cls:
-        raise ValueError(f"controller name {name!r} is taken by {known.__qualname__}")
+        raise InputError(f"controller name {name!r} is taken by {known.__qualname__}", name="name")
     _REGISTRY[name] = cls
     return cls
 

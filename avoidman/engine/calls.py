@@ -158,7 +158,7 @@ def kinematics(robot, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def amsi(jacobians: np.ndarray, weights, length_unit: float, strict: bool, rtol: float):
-    """¹E of Jacobian stacks (..., n, m, n), as the numpy engine's ``_amsi`` (no target mask)."""
+    """¹E of Jacobian stacks (..., n, m, n), as ``indices.amsi.amsi_unchecked`` (no target mask)."""
     batch, (m, n) = jacobians.shape[:-3], jacobians.shape[-2:]
     flat = np.ascontiguousarray(jacobians, dtype=float).reshape(-1, n, m, n)
     energy = np.empty(flat.shape[0])

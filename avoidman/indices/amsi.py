@@ -6,11 +6,11 @@ import numpy as np
 
 from .. import engine
 from .. import nullspace as ns
-from ._common import (
+from ..kinematics import check_robot
+from .checks import (
     DEFAULT_TARGET_TOLERANCE,
     check_jacobians,
     check_reached,
-    check_robot,
     check_weights,
     scalar_or_array,
     target_reached,
@@ -19,7 +19,7 @@ from ._common import (
 from .measure import avoidance_singular_values, measures_from_singular_values
 
 
-def _amsi(jacobians, weights, length_unit, strict, rtol, reached=None) -> np.ndarray:
+def amsi_unchecked(jacobians, weights, length_unit, strict, rtol, reached=None) -> np.ndarray:
     """¹E for trusted inputs (the array layer that maps and the GA call), on the engine in force."""
     values = engine.amsi_values(jacobians, weights, length_unit, strict, rtol)
     if values is None:
@@ -61,7 +61,9 @@ def amsi_from_jacobians(
     weights = check_weights(weights, jacobians.shape[-1])
     unit_factor(length_unit)
     reached = check_reached(reached, jacobians.shape[:-3])
-    return scalar_or_array(_amsi(jacobians, weights, length_unit, bool(strict), rtol, reached))
+    return scalar_or_array(
+        amsi_unchecked(jacobians, weights, length_unit, bool(strict), rtol, reached)
+    )
 
 
 def amsi(
@@ -108,4 +110,6 @@ def amsi(
     unit_factor(length_unit, robot.task_rows)
     tips, jacobians = engine.kinematics(robot, robot.check_q(q))
     reached = None if target is None else target_reached(robot, tips, target, target_tolerance)
-    return scalar_or_array(_amsi(jacobians, weights, length_unit, bool(strict), rtol, reached))
+    return scalar_or_array(
+        amsi_unchecked(jacobians, weights, length_unit, bool(strict), rtol, reached)
+    )

@@ -7,26 +7,30 @@ import numpy as np
 from .. import engine
 from .. import nullspace as ns
 from ..errors import InputError
-from ._common import (
+from ..kinematics import check_robot
+from .amsi import amsi_unchecked
+from .checks import (
     DEFAULT_TARGET_TOLERANCE,
     check_gain,
     check_jacobians,
     check_reached,
-    check_robot,
     check_weights,
     scalar_or_array,
     target_reached,
     unit_factor,
 )
-from .amsi import _amsi
 from .potential import check_scene
 
 
-def _amsip(tips, jacobians, scene, ke, ku, weights, length_unit, strict, rtol, reached=None):
+def amsip_unchecked(
+    tips, jacobians, scene, ke, ku, weights, length_unit, strict, rtol, reached=None
+):
     """¹S for trusted inputs (the array layer that maps and the GA call)."""
     values = ku * engine.potential(scene, tips)
     if ke != 0.0:
-        values = values + ke * _amsi(jacobians, weights, length_unit, strict, rtol, reached)
+        values = values + ke * amsi_unchecked(
+            jacobians, weights, length_unit, strict, rtol, reached
+        )
     return values
 
 
@@ -67,7 +71,7 @@ def amsip_from_kinematics(
             f"jacobians {jacobians.shape}, got shape {tips.shape}"
         )
     reached = check_reached(reached, jacobians.shape[:-3])
-    values = _amsip(
+    values = amsip_unchecked(
         tips, jacobians, scene, ke, ku, weights, length_unit, bool(strict), rtol, reached
     )
     return scalar_or_array(values)
@@ -120,7 +124,7 @@ def amsip(
     ke, ku = check_gain(ke, "ke"), check_gain(ku, "ku")
     tips, jacobians = engine.kinematics(robot, robot.check_q(q))
     reached = None if target is None else target_reached(robot, tips, target, target_tolerance)
-    values = _amsip(
+    values = amsip_unchecked(
         tips, jacobians, scene, ke, ku, weights, length_unit, bool(strict), rtol, reached
     )
     return scalar_or_array(values)

@@ -8,7 +8,8 @@ import numpy as np
 
 from .. import nullspace as ns
 from .._validation import check_links
-from ._common import check_jacobians, check_robot, scalar_or_array, unit_factor
+from ..kinematics import check_robot
+from .checks import check_jacobians, scalar_or_array, unit_factor
 
 
 def manipulability_from_jacobians(jacobians, length_unit: float = 1.0) -> np.ndarray:

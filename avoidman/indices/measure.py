@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import nullspace as ns
-from ._common import check_jacobians, check_robot, scalar_or_array, unit_factor
+from ..kinematics import check_robot
+from .checks import check_jacobians, scalar_or_array, unit_factor
 
 
 def avoidance_singular_values(

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import WrongTypeError
+from ..kinematics import check_robot
 from ..scene import Scene
-from ._common import check_robot, scalar_or_array
+from .checks import scalar_or_array
 
 
 def check_scene(scene) -> Scene:
     if not isinstance(scene, Scene):
-        raise TypeError(
+        raise WrongTypeError(
             f"scene must be an avoidman.scene.Scene (working objects and potential shells), "
             f"got {type(scene).__name__}"
         )
@@ -44,7 +46,7 @@ def potential(robot, q, scene):
         A numpy scalar for q (n,), an array (B,) for a batch.
 
     Raises:
-        TypeError: ``scene`` is not a Scene.
+        WrongTypeError: ``scene`` is not a Scene.
         ValueError: q of the wrong shape or with NaN.
     """
     robot = check_robot(robot)

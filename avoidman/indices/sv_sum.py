@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from .. import nullspace as ns
-from ._common import (
+from ..kinematics import check_robot
+from .checks import (
     DEFAULT_TARGET_TOLERANCE,
     check_jacobians,
     check_reached,
-    check_robot,
     check_weights,
     scalar_or_array,
     target_reached,
@@ -18,7 +18,7 @@ from ._common import (
 from .measure import avoidance_singular_values
 
 
-def _singular_value_sum(jacobians, weights, length_unit, rtol, reached=None) -> np.ndarray:
+def singular_value_sum_unchecked(jacobians, weights, length_unit, rtol, reached=None) -> np.ndarray:
     """¹E′ for trusted inputs."""
     sigma, _ = avoidance_singular_values(jacobians, rtol, links=slice(0, -1))
     values = sigma.sum(axis=-1) @ weights
@@ -50,7 +50,9 @@ def singular_value_sum_from_jacobians(
     weights = check_weights(weights, jacobians.shape[-1])
     unit_factor(length_unit)
     reached = check_reached(reached, jacobians.shape[:-3])
-    return scalar_or_array(_singular_value_sum(jacobians, weights, length_unit, rtol, reached))
+    return scalar_or_array(
+        singular_value_sum_unchecked(jacobians, weights, length_unit, rtol, reached)
+    )
 
 
 def singular_value_sum(
@@ -92,4 +94,6 @@ def singular_value_sum(
     unit_factor(length_unit, robot.task_rows)
     tips, jacobians = robot.kinematics(robot.check_q(q))
     reached = None if target is None else target_reached(robot, tips, target, target_tolerance)
-    return scalar_or_array(_singular_value_sum(jacobians, weights, length_unit, rtol, reached))
+    return scalar_or_array(
+        singular_value_sum_unchecked(jacobians, weights, length_unit, rtol, reached)
+    )

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..errors import RobotLoadError
+
 #: Pinocchio joint models avoidman accepts, by kind; "unbounded" ones store (cos θ, sin θ).
 _REVOLUTE = {
     "JointModelRX": (1.0, 0.0, 0.0),
@@ -31,7 +33,7 @@ def joint_axis(joint_model) -> tuple[str, np.ndarray]:
     """Kind (``"revolute"`` or ``"prismatic"``) and unit axis, in the joint frame, of a 1-DoF joint.
 
     Raises:
-        ValueError: the joint is not a 1-DoF revolute or prismatic joint.
+        RobotLoadError: the joint is not a 1-DoF revolute or prismatic joint.
     """
     name = joint_model.shortname()
     for kind, table in (("revolute", _REVOLUTE), ("prismatic", _PRISMATIC)):
@@ -41,7 +43,7 @@ def joint_axis(joint_model) -> tuple[str, np.ndarray]:
                 axis = np.asarray(joint_model.extract().axis, dtype=float)
             axis = np.asarray(axis, dtype=float)
             return kind, axis / np.linalg.norm(axis)
-    raise ValueError(
+    raise RobotLoadError(
         f"joint type {name} is not supported: avoidman handles fixed-base serial chains of "
         "1-DoF revolute or prismatic joints (no floating base, spherical or planar joints)"
     )
@@ -80,7 +82,7 @@ class SerialChain:
         rotations, translations, axes, revolute, unbounded = [], [], [], [], []
         for k in range(1, n + 1):
             if model.parents[k] != k - 1:
-                raise ValueError(
+                raise RobotLoadError(
                     f"joint {model.names[k]!r} does not continue a serial chain from the base"
                 )
             kind, axis = joint_axis(model.joints[k])

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import check_configuration, check_count, check_links, check_seed
-from ..errors import InputError
+from ..errors import InputError, WrongTypeError
 from .chain import SerialChain
 from .link_point import PointJacobian, segment_point_jacobian
 from .tasks import task_rows
@@ -309,3 +309,18 @@ class Robot:
         if not np.allclose(steps[:, 1:], 0.0, atol=1e-12) or np.any(steps[:, 0] <= 0):
             return None
         return steps[:, 0].copy()
+
+
+def check_robot(robot, name: str = "robot") -> Robot:
+    """``robot`` if it is a :class:`Robot`, else the error saying how to get one.
+
+    Raises:
+        WrongTypeError: anything else (a robot's name, a Pinocchio model, ...).
+    """
+    if not isinstance(robot, Robot):
+        raise WrongTypeError(
+            f"{name} must be an avoidman Robot (see avoidman.load_robot), got "
+            f"{type(robot).__name__}",
+            name=name,
+        )
+    return robot

@@ -325,20 +325,20 @@ class OneStepGA:
             return None
         scenes = tuple(scenes)
         if len(scenes) != targets.shape[0]:
-            raise ValueError(
+            raise InputError(
                 f"scenes must hold one scene per target ({targets.shape[0]}), got {len(scenes)}"
             )
         if all(s is self.scene for s in scenes):
             return None
         if self.fitness_name != "amsip" or not self._named:
-            raise ValueError(
+            raise InputError(
                 f"per-target scenes apply to the 'amsip' fitness only, not {self.fitness_name!r}"
             )
         from ..scene import Scene
 
         for k, scene in enumerate(scenes):
             if not isinstance(scene, Scene):
-                raise ValueError(f"scenes[{k}] must be a Scene, got {type(scene).__name__}")
+                raise InputError(f"scenes[{k}] must be a Scene, got {type(scene).__name__}")
         return scenes
 
     def _advance(self, targets: np.ndarray, scenes: tuple | None = None) -> list[GAResult]:
@@ -561,9 +561,9 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
     # The array layer of the indices (the one the maps use), with the keywords validated once
     # here by the public array form; the Jacobians come from the parametrization (in closed form
     # for planar arms).
-    from ..indices._common import check_weights
-    from ..indices.amsi import _amsi
-    from ..indices.amsip import _amsip
+    from ..indices.amsi import amsi_unchecked
+    from ..indices.amsip import amsip_unchecked
+    from ..indices.checks import check_weights
 
     weights = check_weights(kwargs.get("weights"), robot.n)
     unit = float(kwargs.get("length_unit", 1.0))
@@ -573,14 +573,14 @@ def _fitness_function(robot, fitness, scene, kwargs, parametrization):
         indices.amsi_from_jacobians(jacobians0, **kwargs)  # validates the keywords
 
         def function(q, tips, jacobians, scene=None):
-            return _amsi(jacobians, weights, unit, strict, rtol)
+            return amsi_unchecked(jacobians, weights, unit, strict, rtol)
 
     else:
         indices.amsip_from_kinematics(tips0, jacobians0, scene, **kwargs)
         ke, ku = float(kwargs.get("ke", 1.0)), float(kwargs.get("ku", 1.0))
 
         def function(q, tips, jacobians, scene=scene):
-            return _amsip(tips, jacobians, scene, ke, ku, weights, unit, strict, rtol)
+            return amsip_unchecked(tips, jacobians, scene, ke, ku, weights, unit, strict, rtol)
 
     return fitness, function
 

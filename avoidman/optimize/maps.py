@@ -18,12 +18,12 @@ from .._validation import (
     check_positive,
     check_vector,
 )
-from ..errors import InputError, ResourceLimitError, UnreachableError
-from ..indices._common import check_gain, check_robot, check_weights, unit_factor
-from ..indices.amsi import _amsi
+from ..errors import InputError, ResourceLimitError, UnreachableError, WrongTypeError
+from ..indices.amsi import amsi_unchecked
+from ..indices.checks import check_gain, check_weights, unit_factor
 from ..indices.potential import check_scene
-from ..indices.sv_sum import _singular_value_sum
-from ..kinematics import Robot
+from ..indices.sv_sum import singular_value_sum_unchecked
+from ..kinematics import Robot, check_robot
 from .planar_ik import planar_ik, planar_jacobians_from_tips
 
 #: Index names a map can show, with the keyword arguments each one takes.
@@ -340,7 +340,7 @@ def _check_index_options(index: str, scene, options: dict, n: int) -> dict:
         raise InputError(f"unknown index {index!r}; choose one of {sorted(INDEX_OPTIONS)}")
     unknown = sorted(set(options) - set(INDEX_OPTIONS[index]))
     if unknown:
-        raise TypeError(
+        raise WrongTypeError(
             f"index {index!r} takes the options {list(INDEX_OPTIONS[index])}, got {unknown}"
         )
     checked = {
@@ -421,7 +421,7 @@ def distribution_map(
     Raises:
         InputError: a non-planar robot, a target that is not two finite numbers, grid joints that
             are not free, an unknown index or branch, ``"amsip"`` without a scene, a bad step.
-        TypeError: an option the index does not take.
+        WrongTypeError: an option the index does not take.
     """
     robot = check_robot(robot)
     lengths = _check_planar(robot)
@@ -564,14 +564,18 @@ def _evaluator(index: str, scene, options: dict, length_unit: float):
     weights, rtol, strict = options["weights"], options["rtol"], options["strict"]
 
     def amsi(chain, base):
-        return (_amsi(planar_jacobians_from_tips(chain), weights, length_unit, strict, rtol),)
+        return (
+            amsi_unchecked(planar_jacobians_from_tips(chain), weights, length_unit, strict, rtol),
+        )
 
     def sv_sum(chain, base):
         jacobians = planar_jacobians_from_tips(chain)
-        return (_singular_value_sum(jacobians, weights, length_unit, rtol),)
+        return (singular_value_sum_unchecked(jacobians, weights, length_unit, rtol),)
 
     def amsip(chain, base):
-        energy = _amsi(planar_jacobians_from_tips(chain), weights, length_unit, strict, rtol)
+        energy = amsi_unchecked(
+            planar_jacobians_from_tips(chain), weights, length_unit, strict, rtol
+        )
         tips = np.empty((*chain.shape[:-1], 3))
         tips[..., :2] = chain + base[:2]
         tips[..., 2] = base[2]

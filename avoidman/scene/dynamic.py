@@ -264,7 +264,10 @@ class DynamicScene(SceneSettings):
         if hit is not None:
             return hit
         shapes = tuple(s for s in (e.shape_at(t) for e in self._entries) if s is not None)
-        state = (Scene._of(shapes, self._shells, self._points_per_link, self._planar), None)
+        state = (
+            Scene.from_trusted(shapes, self._shells, self._points_per_link, self._planar),
+            None,
+        )
         self._cache[t] = state
         if len(self._cache) > _CACHE:
             self._cache.popitem(last=False)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from avoidman._validation import finite_array
-from avoidman.errors import InputError
-from avoidman.scene._validate import as_points
+from avoidman.errors import InputError, WrongTypeError
+from avoidman.scene._validate import as_points, check_extent
 
 # Points are processed in blocks of this many, so that the per-edge temporaries stay in cache.
 _BLOCK = 16384
@@ -41,13 +41,13 @@ class Polygon:
     Raises:
         InputError: If the vertices have the wrong shape, are not finite, repeat a vertex,
             enclose zero area or make a self-intersecting boundary.
-        TypeError: If ``name`` is not a string.
+        WrongTypeError: If ``name`` is not a string.
     """
 
     def __init__(self, vertices: object, name: str = "object") -> None:
         if not isinstance(name, str):
-            raise TypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
-        v = finite_array(vertices, "vertices")
+            raise WrongTypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
+        v = check_extent(finite_array(vertices, "vertices"), "vertices")
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
             raise InputError(f"vertices must have shape (k, 2) with k >= 3, got {v.shape}")
         v = np.array(v, dtype=float)  # private copy

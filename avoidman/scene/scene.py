@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from avoidman._validation import check_count, finite_array
-from avoidman.errors import InputError
+from avoidman.errors import InputError, WrongTypeError
 from avoidman.scene._validate import as_points, check_time, reference_point
 from avoidman.scene.closest import ClosestPoints, empty_closest, nearer
 from avoidman.scene.link_points import MAX_POINTS_PER_LINK, _points_along_links
@@ -113,7 +113,7 @@ class Scene(SceneSettings):
         points_per_link: Number of sample points per link, joints included, >= 2.
 
     Raises:
-        TypeError: If an object is not a working object or ``shells`` is not a
+        WrongTypeError: If an object is not a working object or ``shells`` is not a
             ``PotentialShells``.
         InputError: If there is no object or ``points_per_link`` is not an integer >= 2.
     """
@@ -130,7 +130,7 @@ class Scene(SceneSettings):
             try:
                 objs = tuple(objects)
             except TypeError as exc:
-                raise TypeError(
+                raise WrongTypeError(
                     "objects must be a working object (Polygon, Box, Sphere, Mesh) or a sequence "
                     f"of them, got {type(objects).__name__}"
                 ) from exc
@@ -140,14 +140,14 @@ class Scene(SceneSettings):
             )
         for i, obj in enumerate(objs):
             if not isinstance(obj, _OBJECT_TYPES):
-                raise TypeError(
+                raise WrongTypeError(
                     f"objects[{i}] must be a Polygon, Box, Sphere or Mesh, got "
                     f"{type(obj).__name__}: {obj!r}"
                 )
         if shells is None:
             shells = PotentialShells(DEFAULT_THICKNESS)
         elif not isinstance(shells, PotentialShells):
-            raise TypeError(
+            raise WrongTypeError(
                 f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
             )
         points_per_link = check_count(
@@ -163,8 +163,11 @@ class Scene(SceneSettings):
         self._planar = planar
 
     @classmethod
-    def _of(cls, objs: tuple, shells: PotentialShells, points_per_link: int, planar: bool) -> Scene:
-        """A scene of trusted objects, possibly none (what a camera sees, a world at time t)."""
+    def from_trusted(
+        cls, objs: tuple, shells: PotentialShells, points_per_link: int, planar: bool
+    ) -> Scene:
+        """A scene of trusted objects, possibly none (what a camera sees, a world at time t): no
+        checks, for objects taken from scenes that passed them."""
         scene = object.__new__(cls)
         scene._setup(objs, shells, points_per_link, planar)
         return scene

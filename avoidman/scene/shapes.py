@@ -6,8 +6,8 @@ import coal
 import numpy as np
 
 from avoidman._validation import check_positive, finite_array
-from avoidman.errors import InputError
-from avoidman.scene._validate import as_points
+from avoidman.errors import InputError, WrongTypeError
+from avoidman.scene._validate import as_points, check_extent
 
 # Winding numbers are evaluated on blocks of (points x triangles) of about this many entries.
 _WINDING_BLOCK = 1 << 16
@@ -15,12 +15,12 @@ _WINDING_BLOCK = 1 << 16
 
 def _check_name(name: object) -> str:
     if not isinstance(name, str):
-        raise TypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
+        raise WrongTypeError(f"name must be a str, got {type(name).__name__}: {name!r}")
     return name
 
 
 def _vector3(value: object, name: str) -> np.ndarray:
-    v = finite_array(value, name, shape=(3,)).copy()
+    v = check_extent(finite_array(value, name, shape=(3,)), name).copy()
     v.setflags(write=False)
     return v
 
@@ -103,7 +103,7 @@ class Box(_Shape3D):
     Raises:
         InputError: If an argument has the wrong shape, is not finite, a size is not positive,
             or the rotation is not a proper rotation matrix.
-        TypeError: If ``name`` is not a string.
+        WrongTypeError: If ``name`` is not a string.
     """
 
     def __init__(
@@ -203,13 +203,13 @@ class Sphere(_Shape3D):
     Raises:
         InputError: If the centre has the wrong shape or either argument is not finite, or the
             radius is not positive.
-        TypeError: If ``name`` is not a string.
+        WrongTypeError: If ``name`` is not a string.
     """
 
     def __init__(self, center: object, radius: float, name: str = "sphere") -> None:
         self._name = _check_name(name)
         self._center = _vector3(center, "center")
-        self._radius = check_positive(radius, "radius", "metres")
+        self._radius = float(check_extent(check_positive(radius, "radius", "metres"), "radius"))
         self._setup()
 
     def _setup(self) -> None:
@@ -287,12 +287,12 @@ class Mesh(_Shape3D):
     Raises:
         InputError: If an array has the wrong shape or values, the surface is not closed or not
             consistently oriented, or it encloses zero volume.
-        TypeError: If ``name`` is not a string.
+        WrongTypeError: If ``name`` is not a string.
     """
 
     def __init__(self, vertices: object, triangles: object, name: str = "mesh") -> None:
         self._name = _check_name(name)
-        v = finite_array(vertices, "vertices")
+        v = check_extent(finite_array(vertices, "vertices"), "vertices")
         if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 4:
             raise InputError(
                 f"vertices must have shape (v, 3) with v >= 4, got {v.shape}", name="vertices"

@@ -26,7 +26,7 @@ def _embed(points: np.ndarray) -> np.ndarray:
 
 def _object_distance(obj, points: np.ndarray) -> np.ndarray:
     """dist(x, O) = max(d_O(x), 0) for trusted points (k, 3)."""
-    return np.maximum(obj._signed_distance(points), 0.0)
+    return np.maximum(obj.signed_distance(points), 0.0)
 
 
 def _box_gap(obj, lo: np.ndarray, hi: np.ndarray) -> float:

@@ -20,6 +20,7 @@ from ..control.limits import (
 from ..errors import InputError, UnreachableError
 from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
+from .checks import check_run
 from .log import ARRAYS, CollisionEvent, SimulationLog, info_arrays
 from .window import PreviewWindow
 
@@ -117,7 +118,7 @@ def simulate(
         duration: seconds to simulate (default: the path's duration).
         dt: control period (default 1/30 s).
         q0: initial configuration (default: :func:`initial_configuration` at r_d(0)).
-        kp: K_p of the tracking law (1/s).
+        kp: K_p of the tracking law (1/s): a number >= 0 or one per task row.
         index_kwargs: keyword arguments of the indices (``length_unit``, ``ke``, ``ku``).
         seed: seed of every random choice (GA, initial shape).
         stop_on_collision: end the run at the first collision.
@@ -133,13 +134,17 @@ def simulate(
         The :class:`~avoidman.sim.log.SimulationLog`.
 
     Raises:
-        InputError: the initial configuration does not put the EE on r_d(0), a bad period.
+        InputError: the initial configuration does not put the EE on r_d(0), a bad period,
+            duration, gain, seed or path, a non-redundant arm, a path faster than the arm can
+            follow (:mod:`avoidman.sim.checks`).
+        ResourceLimitError: more control periods than :data:`~avoidman.sim.checks.MAX_STEPS`.
         UnreachableError: no initial configuration puts the EE on r_d(0).
     """
     dt = check_positive(dt, "dt", "seconds")
+    duration, steps, kp, seed, substeps = check_run(
+        robot, path, duration=duration, dt=dt, kp=kp, seed=seed, substeps=substeps
+    )
     index_kwargs = dict(index_kwargs or {})
-    duration = float(path.duration if duration is None else duration)
-    steps = round(duration / dt) + 1
     rows = robot.task_rows
     first_window = window_factory(path, 0.0, controller.horizon, scene, fov=fov)
     if q0 is None:
@@ -156,7 +161,7 @@ def simulate(
     offline_path = path if getattr(controller, "offline", False) else None
     known = _known_world(controller, scene, first_window)
     controller.reset(
-        ControlContext(robot, known, index_kwargs, dt, seed, q.copy(), offline_path, float(kp))
+        ControlContext(robot, known, index_kwargs, dt, seed, q.copy(), offline_path, kp)
     )
     length_unit = index_kwargs.get("length_unit", 1.0)
     ke, ku = index_kwargs.get("ke", 1.0), index_kwargs.get("ku", 1.0)

@@ -10,10 +10,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import as_float_array, check_finite, check_positive
-from ..errors import InputError, UnreachableError
+from ..errors import InputError, ResourceLimitError, UnreachableError, WrongTypeError
 
 #: Integers up to this magnitude convert to float exactly (larger ones take the checked path).
 _EXACT_INT = 2**53
+
+#: The most corners a polyline may have.
+MAX_PATH_POINTS = 100_000
 
 
 #: Up to this many times (a 1-D array), positions are computed one by one when the path has
@@ -199,6 +202,8 @@ class Polyline(Path):
             raise InputError(
                 f"points must have shape (k, m) with k >= 2 points, got {p.shape}", name="points"
             )
+        if p.shape[0] > MAX_PATH_POINTS:
+            raise ResourceLimitError("path points", p.shape[0], MAX_PATH_POINTS)
         check_finite(p, "points")
         steps = np.diff(p, axis=0)
         lengths = np.sqrt(np.einsum("ij,ij->i", steps, steps))
@@ -367,7 +372,7 @@ class FunctionPath(Path):
     Raises:
         InputError: If the duration is not a finite positive number, or ``position_fn`` does not
             return finite positions of shape (p, m) for the probe times 0 and T.
-        TypeError: If a function is not callable.
+        WrongTypeError: If a function is not callable.
     """
 
     def __init__(
@@ -378,9 +383,9 @@ class FunctionPath(Path):
         name: str = "function",
     ) -> None:
         if not callable(position_fn):
-            raise TypeError(f"position_fn must be callable, got {position_fn!r}")
+            raise WrongTypeError(f"position_fn must be callable, got {position_fn!r}")
         if velocity_fn is not None and not callable(velocity_fn):
-            raise TypeError(f"velocity_fn must be callable or None, got {velocity_fn!r}")
+            raise WrongTypeError(f"velocity_fn must be callable or None, got {velocity_fn!r}")
         self.duration = check_positive(duration, "duration", "seconds")
         self._position_fn = position_fn
         self._velocity_fn = velocity_fn
@@ -455,11 +460,13 @@ def sample(path: Path, dt: float) -> PathSamples:
         :class:`PathSamples` with N = ceil(T / dt) + 1 samples.
 
     Raises:
-        TypeError: If ``path`` is not a :class:`Path`.
+        WrongTypeError: If ``path`` is not a :class:`Path`.
         InputError: If dt is not a finite positive number.
     """
     if not isinstance(path, Path):
-        raise TypeError(f"path must be an avoidman path (Polyline, PA10Path, ...), got {path!r}")
+        raise WrongTypeError(
+            f"path must be an avoidman path (Polyline, PA10Path, ...), got {path!r}"
+        )
     step = check_positive(dt, "dt", "seconds")
     ratio = path.duration / step
     count = (

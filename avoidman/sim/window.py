@@ -63,7 +63,7 @@ class PreviewWindow:
         if self.fov is not None:
             seen = self.fov.visible(world, path, self.t, self.horizon)
             if not seen.all():
-                world = Scene._of(
+                world = Scene.from_trusted(
                     tuple(o for o, s in zip(world.objects, seen, strict=True) if s),
                     world.shells,
                     world.points_per_link,
@@ -151,7 +151,7 @@ class PreviewWindow:
                 )
                 for o, w in zip(self.scene.objects, self.velocities, strict=True)
             )
-            hit = Scene._of(
+            hit = Scene.from_trusted(
                 shapes, self.scene.shells, self.scene.points_per_link, self.scene.planar
             )
             self._predictions[delta] = hit

@@ -50,7 +50,9 @@ class WorldView:
         self.entries = entries
         still = tuple(e.shape for e in entries if not e.moving)
         if still:
-            viewer.show_scene(Scene._of(still, scene.shells, scene.points_per_link, scene.planar))
+            viewer.show_scene(
+                Scene.from_trusted(still, scene.shells, scene.points_per_link, scene.planar)
+            )
         self.thickness = 2.0 * viewer.thickness
         for k, entry in enumerate(entries):
             geometry = _geometry(entry, self.thickness, 1.0)

@@ -18,14 +18,6 @@ from ..kinematics import Robot
 DEFAULT_TARGET_TOLERANCE = 1e-6
 
 
-def check_robot(robot) -> Robot:
-    if not isinstance(robot, Robot):
-        raise TypeError(
-            f"robot must be an avoidman Robot (see avoidman.load_robot), got {type(robot).__name__}"
-        )
-    return robot
-
-
 def position_task(rows: np.ndarray) -> bool:
     """Whether the task selector picks position rows only (rows 0..2 of [v; ω])."""
     return bool(np.all(np.asarray(rows) < 3))
