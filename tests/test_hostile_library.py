@@ -10,7 +10,7 @@ from hostile import assert_raises
 import avoidman as am
 from avoidman import _validation as v
 from avoidman import indices as ix
-from avoidman.control import ClosestPoint, make_controller
+from avoidman.control import ClosestPoint, ControlContext, make_controller
 from avoidman.errors import (
     AvoidmanError,
     FrameNotFound,
@@ -121,7 +121,12 @@ CASES = [
         InputError,
         ["base pose"],
     ),
-    ("planar 200 joints", lambda w: am.load_robot("planar", lengths=[0.01] * 200), ACCEPT, []),
+    (
+        "planar 200 joints",
+        lambda w: am.load_robot("planar", lengths=[0.01] * 200, load_geometry=False),
+        ACCEPT,
+        [],
+    ),
     # ------------------------------------------------------------------------------- analyze
     ("analyze complex", lambda w: am.analyze(w["r"], Q7 + 1j), InputError, ["real"]),
     ("analyze short", lambda w: am.analyze(w["r"], Q7[:6]), InputError, ["shape"]),
@@ -332,7 +337,7 @@ CASES = [
     ("kv -1", lambda w: make_controller("single", kv=-1), InputError, ["kv"]),
     (
         "ga population",
-        lambda w: make_controller("single", population=10**8),
+        lambda w: make_controller("single", population=10**8).reset(ControlContext(w["p"])),
         ResourceLimitError,
         ["population"],
     ),

@@ -38,8 +38,10 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..engine.warmup import Warmup
+    from .simulate import check_run_arguments
 
     _live.check_live_options(args)
+    check_run_arguments(args)
     out = _live.check_output_dir(args.out, "--out")
     url = None
     if args.viewer:  # the URL first: the server starts while the rest loads

@@ -69,6 +69,18 @@ def write_figures(scenario, log, out: Path) -> list[Path]:
     return figures
 
 
+def check_run_arguments(args) -> None:
+    """``--duration`` a finite positive number and ``--seed`` a non-negative integer, if given.
+
+    Raises:
+        InputError: either is out of range (naming the option).
+    """
+    if args.duration is not None:
+        check_positive(args.duration, "--duration", "seconds")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed", optional=False)
+
+
 def run_options(scenario, args) -> dict:
     """The loop's options from the scenario's hints and the command line, checked before any
     work starts: ``duration``, ``seed``, ``dt`` and ``kp`` (those the scenario sets).
@@ -84,12 +96,13 @@ def run_options(scenario, args) -> dict:
     from ..sim.checks import simulation_steps
     from ..sim.loop import DEFAULT_RATE_HZ
 
+    check_run_arguments(args)
     hints = controller_hints(scenario)
     options = {"duration": scenario.duration, "seed": hints.get("seed", 0)}
     if args.duration is not None:
-        options["duration"] = check_positive(args.duration, "--duration", "seconds")
+        options["duration"] = float(args.duration)
     if args.seed is not None:
-        options["seed"] = check_seed(args.seed, "--seed", optional=False)
+        options["seed"] = int(args.seed)
     if "rate" in hints:
         options["dt"] = 1.0 / hints["rate"]
     if "kp" in hints:

@@ -7,10 +7,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._validation import check_count, check_positive, finite_array, shown
+from .._validation import check_positive, finite_array, shown
 from ..errors import InputError
 from ..kinematics.symmetry import shape_symmetries
-from ..optimize.ga import MAX_POPULATION, OneStepGA
+from ..optimize.ga import OneStepGA
 from .base import Command, ControlContext, Controller
 from .law import shape_error
 from .registry import register_controller
@@ -121,7 +121,7 @@ class MultiplePreview(Controller):
         if gains.ndim > 1 or np.any(gains < 0.0):
             raise InputError(f"must be a number >= 0 or one per joint, got {shown(kv)}", name="kv")
         self.kv = kv
-        self.population = check_count(population, "population", minimum=2, limit=MAX_POPULATION)
+        self.population = population  # checked by the GA at reset (a run's error, not the spec's)
         self.elite = elite
         self.ga_options = {"mutation_scale": mutation_scale, "immigrants": immigrants, **ga_options}
 
