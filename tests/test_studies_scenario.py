@@ -46,7 +46,7 @@ def test_planar_steps_as_a_family_runs_as_simulate_does():
 def test_unknown_scenarios_and_non_string_names_are_refused(tmp_path):
     with pytest.raises(InputError, match="scenario"):
         make_family("scenario", scenario="planar_stepz")
-    with pytest.raises(InputError, match="no such scenario file"):
+    with pytest.raises(InputError, match=r"none\.toml: no such file"):
         make_family("scenario", scenario=str(tmp_path / "none.toml"))
     with pytest.raises(InputError, match="must be a string"):
         make_family("scenario", scenario=3.0)

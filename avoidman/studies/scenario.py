@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, ScenarioError
 from . import register_family
 from .base import Family, Instance
 from .recess import SEED_STRIDE
@@ -48,9 +48,7 @@ class ScenarioFamily(Family):
         super().__init__(**options)
         try:
             scenario_file(self.options["scenario"])
-        except FileNotFoundError as error:
-            raise InputError(f"no such scenario file: {error}", name="scenario") from None
-        except ValueError as error:  # an unknown bundled name (ScenarioError)
+        except ScenarioError as error:  # an unknown bundled name, a missing file
             raise InputError(str(error), name="scenario") from None
 
     def parameters(self, rng: np.random.Generator) -> dict[str, float]:
