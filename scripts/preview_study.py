@@ -64,9 +64,9 @@ def controller_list(text: str) -> list[str]:
     return names
 
 
-def study_spec(n: int, seed: int, controllers):
-    """The bundled ``static_study`` spec with this N, seed and controllers."""
-    spec = load_spec("static_study")
+def study_spec(n: int, seed: int, controllers, name: str = "static_study"):
+    """The bundled spec ``name`` with this N, seed and controllers."""
+    spec = load_spec(name)
     return dataclasses.replace(
         spec,
         seeds=(seed,),
@@ -75,8 +75,11 @@ def study_spec(n: int, seed: int, controllers):
     )
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def run_study(argv, description: str, spec_name: str, defaults, out_root: str):
+    """Parse the command line, run the bundled spec ``spec_name`` with its N, seed and
+    controllers (default ``defaults``) through the sweep and print its report: ``(result,
+    controllers)``. Output in ``--out`` or ``out/<out_root>/seed<s>_n<N>_<digest>``."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--n", type=int, default=100, help="instances drawn (default 100)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
@@ -87,21 +90,26 @@ def main(argv=None) -> int:
         "--controllers",
         type=controller_list,
         default=None,
-        help="comma-separated registered controllers (default: "
-        + ",".join(default_controllers())
-        + ")",
+        help="comma-separated registered controllers (default: " + ",".join(defaults) + ")",
     )
     parser.add_argument("--out", default=None, help="output directory (see the docstring)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.n < 1 or args.seed < 0:
         parser.error("--n must be >= 1 and --seed >= 0")
-    spec = study_spec(args.n, args.seed, args.controllers or default_controllers())
-    out = args.out or f"out/preview_study/seed{args.seed}_n{args.n}_{spec.digest[:8]}"
+    controllers = args.controllers or list(defaults)
+    spec = study_spec(args.n, args.seed, controllers, spec_name)
+    out = args.out or f"out/{out_root}/seed{args.seed}_n{args.n}_{spec.digest[:8]}"
     result = run_sweep(
         spec, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
     )
     report(result)
+    return result, controllers
+
+
+def main(argv=None) -> int:
+    description = __doc__.splitlines()[0]
+    run_study(argv, description, "static_study", default_controllers(), "preview_study")
     return 0
 
 

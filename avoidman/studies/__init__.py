@@ -13,7 +13,7 @@ from .._validation import check_choice
 from .base import SUCCESS_TRACKING_M, Family, Instance, Skip, run
 
 #: Modules that define and register families, imported on the first lookup.
-FAMILY_MODULES = ("recess", "scenario")
+FAMILY_MODULES = ("recess", "scenario", "dynamic")
 
 _REGISTRY: dict[str, type[Family]] = {}
 _loaded = False

@@ -54,6 +54,7 @@ class Instance:
         q0: the start shape every controller starts from (``None`` before :meth:`Family.check`).
         run_seed: the seed of a run's random choices (GA) when the caller gives none.
         success_tracking_m: the EE tracking bound of a successful run (m).
+        stop_on_collision: a run ends at its first collision (its outcome is decided there).
     """
 
     family: str
@@ -73,6 +74,7 @@ class Instance:
     q0: np.ndarray | None = None
     options: dict = field(default_factory=dict)
     success_tracking_m: float = SUCCESS_TRACKING_M
+    stop_on_collision: bool = False
 
     @property
     def name(self) -> str:
@@ -260,7 +262,8 @@ def run(
 
     Returns:
         The log's summary (:meth:`avoidman.sim.log.SimulationLog.summary`, without the names)
-        plus ``success``, ``median_non_ee_clearance_m`` (the median over the run's periods of
+        plus ``success``, ``first_collision_object`` (the object's name, or ``None``),
+        ``median_non_ee_clearance_m`` (the median over the run's periods of
         the smallest distance of a link not ending at the EE to an object, docs/theory.md §10),
         ``mean_period_s`` (the loop's wall time per control period) and ``run_wall_s``.
 
@@ -286,11 +289,13 @@ def run(
         progress=False,
         scenario_name=instance.name,
         fov=instance.fov,
+        stop_on_collision=instance.stop_on_collision,
     )
     summary = {k: v for k, v in log.summary().items() if k not in ("controller", "scenario")}
     non_ee = np.asarray(log.clearance_non_ee, dtype=float)
     median = float(np.median(non_ee)) if non_ee.size else math.inf
     summary["median_non_ee_clearance_m"] = median if math.isfinite(median) else None
+    summary["first_collision_object"] = log.collisions[0].object_name if log.collisions else None
     summary["mean_period_s"] = log.wall_time_s / max(log.steps, 1)
     summary["success"] = bool(
         not summary["collided"] and summary["max_tracking_error_m"] <= instance.success_tracking_m

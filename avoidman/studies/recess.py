@@ -144,8 +144,6 @@ class Recess(Family):
         )
 
     def check(self, instance: Instance) -> tuple[np.ndarray | None, str]:
-        from ..indices import amsip
-        from ..optimize.maps import distribution_map
         from ..sim.loop import initial_configuration
         from ..sim.paths import path_reach_violation
 
@@ -166,21 +164,39 @@ class Recess(Family):
             )
         except ValueError as error:
             return None, f"no start shape: {error}"
-        if scene.in_collision(robot.tip_positions(q0)).any():
-            return None, "the start shape collides"
-        if float(amsip(robot, q0[None], scene, **instance.index_kwargs)[0]) <= 0.0:
-            return None, "the start shape has S <= 0"
-        for t in np.arange(0.0, instance.duration + 1e-9, 1.0):
-            dmap = distribution_map(
-                robot,
-                path.position(t),
-                index="amsip",
-                scene=scene,
-                step_deg=self.options["map_step_deg"],
-                branch="best",
-                length_unit=UNIT,
-                progress=False,
-            )
-            if not np.any(dmap.reachable & (dmap.values > 0.0)):
-                return None, f"no shape with S > 0 at t = {t:.0f} s"
-        return q0, "ok"
+        problem = start_problem(instance, q0, scene)
+        problem = problem or unsafe_time(instance, lambda t: scene, self.options["map_step_deg"])
+        return (None, problem) if problem else (q0, "ok")
+
+
+def start_problem(instance: Instance, q0: np.ndarray, world) -> str | None:
+    """Why the start shape q0 is refused on the world at t = 0 (it collides, or S <= 0)."""
+    from ..indices import amsip
+
+    if world.in_collision(instance.robot.tip_positions(q0)).any():
+        return "the start shape collides"
+    if float(amsip(instance.robot, q0[None], world, **instance.index_kwargs)[0]) <= 0.0:
+        return "the start shape has S <= 0"
+    return None
+
+
+def unsafe_time(instance: Instance, world_at, step_deg: float) -> str | None:
+    """The first time (every second) at which the S map (grid step ``step_deg``, both elbow
+    branches) of the world ``world_at(t)`` has no shape with S > 0 with the EE on the path, as
+    a reason; ``None`` when there is none."""
+    from ..optimize.maps import distribution_map
+
+    for t in np.arange(0.0, instance.duration + 1e-9, 1.0):
+        dmap = distribution_map(
+            instance.robot,
+            instance.path.position(t),
+            index="amsip",
+            scene=world_at(float(t)),
+            step_deg=step_deg,
+            branch="best",
+            length_unit=UNIT,
+            progress=False,
+        )
+        if not np.any(dmap.reachable & (dmap.values > 0.0)):
+            return f"no shape with S > 0 at t = {t:.0f} s"
+    return None
