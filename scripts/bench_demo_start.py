@@ -4,9 +4,10 @@
 
 Starts ``python -m avoidman demo --duration D`` (the ``avoidman`` command) as a user would and
 timestamps its output: the line with the meshcat URL, and the first update of the run's
-progress bar (the simulation has started, the view shows the arm moving); it prints the demo's
-own line on its engine (numpy until the compiled kernels were ready, and when), and the CPU
-seconds of the demo and its children. ``--cold`` gives the demo an empty numba cache (a fresh
+progress bar (the simulation has started, the view shows the arm moving), with the demo's own
+CPU seconds until each (what an idle machine would take in wall time). It prints the demo's
+line on its engine (numpy until the compiled kernels were ready, and when) and the CPU seconds
+of the demo and its children. ``--cold`` gives the demo an empty numba cache (a fresh
 ``NUMBA_CACHE_DIR``: a fresh machine's first run). The engine is whatever ``AVOIDMAN_ENGINE``
 says.
 """
@@ -21,6 +22,18 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+
+def cpu_seconds(pid: int) -> float:
+    """CPU seconds (user + system) a running process has used so far, from /proc (NaN
+    elsewhere): on a loaded machine, what an idle one would take in wall time, this process's
+    part (its server and compiling child run beside it)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return float("nan")
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main() -> int:
@@ -71,13 +84,13 @@ def main() -> int:
                 continue
             now = time.perf_counter() - start
             if key.data == "out" and url is None and "http://127.0.0.1" in data:
-                url = now
+                url, url_cpu = now, cpu_seconds(process.pid)
             if key.data == "out" and data.startswith("engine:"):
                 engine = data.strip()
             if key.data == "err":
                 errors += data
                 if moving is None and "%|" in errors:
-                    moving = now
+                    moving, moving_cpu = now, cpu_seconds(process.pid)
     code = process.wait()
     total = time.perf_counter() - start
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -85,8 +98,14 @@ def main() -> int:
         cache.cleanup()
     print(f"load average at the start {load}; exit {code}; total {total:.1f} s")
     print(f"CPU of the demo and its children {usage.ru_utime + usage.ru_stime:.1f} s; {engine}")
-    print(f"URL printed at {url:.1f} s" if url is not None else "no URL printed", file=sys.stdout)
-    print(f"arm moving at {moving:.1f} s" if moving is not None else "no progress bar seen")
+    if url is None:
+        print("no URL printed")
+    else:
+        print(f"URL printed at {url:.1f} s (the demo's own CPU until then: {url_cpu:.2f} s)")
+    if moving is None:
+        print("no progress bar seen")
+    else:
+        print(f"arm moving at {moving:.1f} s (the demo's own CPU until then: {moving_cpu:.2f} s)")
     return code
 
 
