@@ -82,6 +82,20 @@ def test_bundled_specs_load():
         ('[[controllers]]\nname = "single"\nparams = { weights = [1.0] }', "weights", "weights"),
         ('[[controllers]]\nname = "none"\n[[controllers]]\nname = "none"', "controllers", "twice"),
         ('[runs]\nduration = -1\n[[controllers]]\nname = "none"', "runs.duration", "> 0"),
+        (
+            '[[controllers]]\nname = "none"\ndraws = { n = 20000, seed = 0, ranges = { step = [0, 1] } }',
+            "controllers[0].draws.n",
+            "at most",
+        ),
+        (
+            '[[controllers]]\nname = "multiple"\ngrid = { kv = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, '
+            "0.8, 0.9, 1.0], population = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11], elite = [0, 1, 2, 3, 4, "
+            "5, 6, 7, 8, 9], blend = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0], "
+            "tournament = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11], mutation_rate = [0.1, 0.2, 0.3, 0.4, "
+            "0.5, 0.6, 0.7, 0.8, 0.9, 1.0] }",  # 10^6 settings
+            "controllers[0].grid",
+            "combinations",
+        ),
         ('[[controllers]]\nname = "qp"\nfoo = 1', "controllers[0].foo", "unknown key"),
     ],
 )

@@ -38,6 +38,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +52,10 @@ try:
 except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
+#: The most tasks (draws and runs) a spec may expand into.
+MAX_TASKS = 1_000_000
+#: The most settings one grid or one list of draws may give (each is checked on reading).
+MAX_SETTINGS = 10_000
 #: Where the bundled specs live.
 SPECS_DIR = Path(__file__).resolve().parents[1] / "studies" / "specs"
 
@@ -181,6 +186,8 @@ class _Reader:
         for name in names:
             if not isinstance(value[name], list) or not value[name]:
                 raise self.error(f"{key}.{name}", f"must be a non-empty array, got {value[name]!r}")
+        if math.prod(len(v) for v in value.values()) > MAX_SETTINGS:
+            raise self.error(key, f"has more than {MAX_SETTINGS} combinations")
         return [
             dict(zip(names, combo, strict=True)) for combo in itertools.product(*value.values())
         ]
@@ -191,6 +198,8 @@ class _Reader:
         for name, number in (("n", n), ("seed", seed)):
             if isinstance(number, bool) or not isinstance(number, int) or number < (name == "n"):
                 raise self.error(f"{key}.{name}", f"must be an integer >= {int(name == 'n')}")
+        if n > MAX_SETTINGS:
+            raise self.error(f"{key}.n", f"must be at most {MAX_SETTINGS}")
         ranges = self.table(value["ranges"], f"{key}.ranges", list(value["ranges"]))
         if not ranges:
             raise self.error(f"{key}.ranges", "must name at least one parameter")
@@ -220,8 +229,8 @@ class _Reader:
             raise self.error(key, "give one of n (instances 0 .. n-1) and indices")
         if "n" in value:
             n = value["n"]
-            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise self.error(f"{key}.n", f"must be an integer >= 1, got {n!r}")
+            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_TASKS:
+                raise self.error(f"{key}.n", f"must be an integer in 1..{MAX_TASKS}, got {n!r}")
             indices = tuple(range(n))
         else:
             indices = self.integers(value["indices"], f"{key}.indices")
@@ -296,6 +305,9 @@ class _Reader:
             raise self.error("runs.duration", f"must be a number of seconds > 0, got {duration!r}")
         family, seeds, indices, family_settings, swept = self.instances(data["instances"])
         settings, params_swept = self.controllers(data["controllers"])
+        count = len(family_settings) * len(seeds) * len(indices) * (1 + len(settings))
+        if count > MAX_TASKS:
+            raise self.error(None, f"{count} tasks, more than the bound of {MAX_TASKS}")
         keys = [json.dumps([s.name, s.params], sort_keys=True) for s in settings]
         if len(set(keys)) != len(keys):
             twice = next(k for k in keys if keys.count(k) > 1)
