@@ -25,6 +25,7 @@ __all__ = [
     "check_choice",
     "check_configuration",
     "check_count",
+    "check_extent",
     "check_finite",
     "check_links",
     "check_nonnegative",
@@ -148,6 +149,28 @@ def check_links(links: Iterable[int], n: int, name: str = "link") -> list[int]:
             raise InputError(f"{name} must be between 1 and {n} (1-based), got {link}", name=name)
         checked.append(int(link))
     return checked
+
+
+#: The largest coordinate or size of an object, in metres (beyond it squared distances
+#: overflow).
+MAX_EXTENT = 1e6
+
+
+def check_extent(array: np.ndarray, name: str) -> np.ndarray:
+    """Refuse coordinates or sizes beyond ±:data:`MAX_EXTENT` metres.
+
+    Raises:
+        InputError: an entry beyond the bound (naming ``name`` and the entry).
+    """
+    values = np.asarray(array)
+    big = np.abs(values) > MAX_EXTENT
+    if np.any(big):
+        index = tuple(int(i) for i in np.argwhere(big)[0])
+        where = f" at index {index}" if index else ""
+        raise InputError(
+            f"must lie within ±{MAX_EXTENT:g} m, got {values[index]:g}{where}", name=name
+        )
+    return array
 
 
 # ---------------------------------------------------------------------------------- scalars

@@ -111,6 +111,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validation import check_extent
 from .control.registry import controller_parameters
 from .errors import FrameNotFound, InputError, ResourceLimitError, RobotLoadError, ScenarioError
 from .kinematics import Robot, load_robot
@@ -661,7 +662,12 @@ class _Reader:
                 angular = np.array([0.0, 0.0, math.radians(w)])
             else:
                 angular = np.radians(self.numbers(spin, f"{key}.angular_velocity_deg", size=3))
-            return ConstantVelocity(self.length(velocity), angular)
+            speed = self.length(velocity)
+            try:
+                check_extent(speed, "velocity")  # beyond it, positions overflow within seconds
+            except InputError as exc:
+                raise self.error(f"{key}.velocity", f"{exc.problem} per second") from None
+            return ConstantVelocity(speed, angular)
         times = self.numbers(value["times"], f"{key}.times", min_size=2)
         steps = np.diff(times)
         if np.any(steps <= 0.0):
@@ -698,6 +704,10 @@ class _Reader:
                     f"must have one rotation per time ({len(times)}), got {len(vectors)}",
                 )
             rotations = np.radians(vectors)
+        try:
+            check_extent(self.length(translations), "translations")
+        except InputError as exc:
+            raise self.error(f"{key}.translations", exc.problem) from None
         try:
             return Waypoints(times, self.length(translations), rotations)
         except InputError as exc:  # pragma: no cover - the parts are validated above

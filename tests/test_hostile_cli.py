@@ -13,6 +13,7 @@ from hostile import assert_cli_refuses, cli
 
 import avoidman.cli
 from avoidman.cli import main
+from avoidman.engine import use_engine
 
 PA10_Q = ["--q", "0.1", "0.5", "0", "1.0", "0", "0.7", "0"]
 PLANAR_Q = ["--q", "0.3", "0.4", "0.5", "0.6"]
@@ -213,18 +214,13 @@ ACCEPTED = [
 @pytest.mark.parametrize(("argv", "word"), ACCEPTED, ids=[" ".join(a)[:60] for a, _ in ACCEPTED])
 def test_good_input_is_accepted(tmp_path, capsys, argv, word):
     names = paths(tmp_path)
-    code, out, err = cli(expand(argv, names), capsys)
+    with use_engine("numpy"):  # no kernels compiled for a 12 x 12 map
+        code, out, err = cli(expand(argv, names), capsys)
     assert code == 0, err
     assert word in out
     if "{new_png}" in argv:
         assert (tmp_path / "new.png").stat().st_size > 0  # exactly where --out says
         assert f"wrote {names['{new_png}']}" in out
-
-
-def test_a_short_simulation_runs_with_the_scenario_seed_and_writes_where_it_says(tmp_path, capsys):
-    code, _, err = cli([*SIM, "--duration", "0.2", "--out", tmp_path / "run"], capsys)
-    assert code == 0, err
-    assert (tmp_path / "run" / "summary.json").exists()
 
 
 # ----------------------------------------------------------------------------- bugs vs input

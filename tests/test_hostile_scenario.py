@@ -251,7 +251,11 @@ CASES = [
     ),
     ("planar", {"objects[0].motion": {**MOVING, "colour": 1}}, "objects[0].motion.colour"),
     ("planar", {"objects[0].motion": MOVING}, ACCEPT),
-    ("planar", {"objects[0].motion": {**MOVING, "velocity": [0, 1e300]}}, ACCEPT),
+    (
+        "planar",
+        {"objects[0].motion": {**MOVING, "velocity": [0, 1e300]}},
+        "objects[0].motion.velocity",
+    ),
     ("planar", {"objects[0].motion": {**WAYPOINTS, "times": [0]}}, "objects[0].motion.times"),
     ("planar", {"objects[0].motion": {**WAYPOINTS, "times": [1, 0]}}, "objects[0].motion.times"),
     ("planar", {"objects[0].motion": {**WAYPOINTS, "times": [0, 0]}}, "objects[0].motion.times"),
@@ -287,6 +291,11 @@ CASES = [
         "objects[0].motion.rotations_deg",
     ),
     ("planar", {"objects[0].motion": WAYPOINTS}, ACCEPT),
+    (
+        "planar",
+        {"objects[0].motion": {**WAYPOINTS, "translations": [[0, 0], [1e300, 0]]}},
+        "objects[0].motion.translations",
+    ),
     (
         "planar",
         {"objects[0]": {"type": "box", "center": [130, 50, 0], "size": [40, 70, 10]}},
@@ -378,7 +387,7 @@ CASES = [
         "path",
     ),  # beyond the reach
     ("planar", {"path.points": DEEP}, None),
-    ("planar", {"path.points": [[100, 100], [160, 100]] * 60_000}, "path.points"),
+    ("planar", {"path.points": [[100, 100], [160, 100]] * 50_001}, "path.points"),
     ("planar", {"path.speed": 0}, "path.speed"),
     ("planar", {"path.speed": -1}, "path.speed"),
     ("planar", {"path.speed": 1e300}, "path.speed"),

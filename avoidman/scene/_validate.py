@@ -7,27 +7,6 @@ import numpy as np
 from .._validation import check_number, finite_array
 from ..errors import InputError
 
-#: The largest coordinate or size of an object, in metres (beyond it squared distances
-#: overflow).
-MAX_EXTENT = 1e6
-
-
-def check_extent(array: np.ndarray, name: str) -> np.ndarray:
-    """Refuse coordinates or sizes beyond ±:data:`MAX_EXTENT` metres.
-
-    Raises:
-        InputError: an entry beyond the bound (naming ``name`` and the entry).
-    """
-    values = np.asarray(array)
-    big = np.abs(values) > MAX_EXTENT
-    if np.any(big):
-        index = tuple(int(i) for i in np.argwhere(big)[0])
-        where = f" at index {index}" if index else ""
-        raise InputError(
-            f"must lie within ±{MAX_EXTENT:g} m, got {values[index]:g}{where}", name=name
-        )
-    return array
-
 
 def as_points(value: object, name: str, dims: tuple[int, ...] = (2, 3)) -> np.ndarray:
     """Convert ``value`` to a float array of points whose last axis has a length in ``dims``.

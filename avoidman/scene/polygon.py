@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from avoidman._validation import finite_array
+from avoidman._validation import check_extent, finite_array
 from avoidman.errors import InputError, WrongTypeError
-from avoidman.scene._validate import as_points, check_extent
+from avoidman.scene._validate import as_points
 
 # Points are processed in blocks of this many, so that the per-edge temporaries stay in cache.
 _BLOCK = 16384

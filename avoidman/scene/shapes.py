@@ -5,9 +5,9 @@ from __future__ import annotations
 import coal
 import numpy as np
 
-from avoidman._validation import check_positive, finite_array
+from avoidman._validation import check_extent, check_positive, finite_array
 from avoidman.errors import InputError, WrongTypeError
-from avoidman.scene._validate import as_points, check_extent
+from avoidman.scene._validate import as_points
 
 # Winding numbers are evaluated on blocks of (points x triangles) of about this many entries.
 _WINDING_BLOCK = 1 << 16
