@@ -20,7 +20,6 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
-import re
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -29,7 +28,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from .._validation import check_seed, shown
-from ..errors import InputError
+from ..errors import AvoidmanError, InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..kinematics import Robot
@@ -242,9 +241,23 @@ def make_controller(controller: str, hints: Mapping | None = None, params: Mappi
     try:
         return make(controller, hints, **params)
     except TypeError as error:  # e.g. a parameter the class sets itself (single's weights)
-        named = re.search(r"argument '(\w+)'", str(error))
-        where = named.group(1) if named else "controller"
-        raise InputError(f"controller {controller!r} refuses it: {error}", name=where) from None
+        refusal = str(error)
+    # which parameter, tried alone (outside the handler: CPython 3.11 reports a repeated keyword
+    # there as a KeyError)
+    where = next((k for k in params if _refused(make, controller, hints, k, params[k])), None)
+    raise InputError(f"controller {controller!r} refuses it: {refusal}", name=where or "controller")
+
+
+def _refused(make, controller: str, hints, key: str, value) -> bool:
+    """Whether the constructor refuses ``key`` alone with a TypeError (found by trying it, not
+    by reading the message)."""
+    try:
+        make(controller, hints, **{key: value})
+    except TypeError:
+        return True
+    except AvoidmanError:
+        return False
+    return False
 
 
 def run(
