@@ -51,7 +51,9 @@ def comparable(rows):
     return [{k: v for k, v in r.items() if k not in MEASURED} for r in rows]
 
 
-def test_one_row_per_run_errors_recorded_and_a_rerun_computes_nothing(spec, tmp_path, client):
+def test_one_row_per_run_errors_recorded_and_a_rerun_computes_nothing(
+    spec, tmp_path, client, capsys
+):
     result = run_sweep(spec, tmp_path / "out", client=client, progress=False)
     assert len(result.instances) == 2 and all(r["kept"] for r in result.instances)
     assert result.submitted == 2 + 2 * 4
@@ -81,6 +83,10 @@ def test_one_row_per_run_errors_recorded_and_a_rerun_computes_nothing(spec, tmp_
     again = run_sweep(spec, tmp_path / "out", client=client, progress=False)
     assert again.submitted == 0
     assert comparable(again.runs) == comparable(result.runs)
+    # --status reports the table without computing
+    arguments = ["sweep", spec.source, "--out", str(tmp_path / "out"), "--status", "--no-figures"]
+    assert cli_main(arguments) == 0
+    assert "2 of 2 instances kept, 8 runs" in capsys.readouterr().out
 
 
 def test_a_partial_table_is_completed_and_equals_a_one_worker_sweep(spec, tmp_path, client):

@@ -16,18 +16,26 @@ def register(subparsers) -> None:
         "--workers", type=int, default=None, help="local worker processes (default: one per core)"
     )
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+    parser.add_argument(
+        "--status",
+        action="store_true",
+        help="only report what DIR holds now (also while a sweep runs); compute nothing",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
     from ..sweep.report import report
-    from ..sweep.runner import run_sweep
+    from ..sweep.runner import collect, run_sweep
     from ..sweep.spec import load_spec
 
     spec = load_spec(args.spec)
-    result = run_sweep(
-        spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
-    )
+    if args.status:
+        result = collect(spec, args.out)
+    else:
+        result = run_sweep(
+            spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+        )
     report(result, figures=not args.no_figures)
     return 0

@@ -34,8 +34,10 @@ def report(result: SweepResult, *, figures: bool = True, quiet: bool = False) ->
     say = (lambda *a: None) if quiet else print
     kept = [r for r in result.instances if r["kept"]]
     skipped = [r for r in result.instances if not r["kept"]]
+    total = len(result.spec.family_settings) * len(result.spec.seeds) * len(result.spec.indices)
+    drawn = "" if len(result.instances) == total else f" ({len(result.instances)} of {total} drawn)"
     say(
-        f"{result.spec.name}: {len(kept)} of {len(result.instances)} instances kept, "
+        f"{result.spec.name}: {len(kept)} of {len(result.instances)} instances kept{drawn}, "
         f"{len(result.runs)} runs ({result.submitted} tasks computed now, "
         f"{result.wall_s:.0f} s)"
     )

@@ -21,6 +21,7 @@ times and host names) whatever the number of workers or machines.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
@@ -107,12 +108,13 @@ def connect(
         cluster.close()
 
 
-def prepare_dir(out: str | os.PathLike, spec: SweepSpec) -> Path:
+def prepare_dir(out: str | os.PathLike, spec: SweepSpec, create: bool = True) -> Path:
     """DIR for ``spec``: created with ``sweep.json`` (the spec's digest), or one of its earlier
     sweeps.
 
     Raises:
-        InputError: DIR holds the table of another spec, or a table without ``sweep.json``.
+        InputError: DIR holds the table of another spec, or a table without ``sweep.json``, or
+            (``create`` false) no sweep at all.
     """
     from .. import __version__
 
@@ -129,6 +131,8 @@ def prepare_dir(out: str | os.PathLike, spec: SweepSpec) -> Path:
         return out
     if (out / "runs.parquet").exists() or (out / "runs").is_dir():
         raise InputError(f"{out} holds a table but no sweep.json; give another --out", name="--out")
+    if not create:
+        raise InputError(f"{out} holds no sweep (no sweep.json)", name="--out")
     out.mkdir(parents=True, exist_ok=True)
     meta.write_text(
         json.dumps(
@@ -275,7 +279,35 @@ def run_sweep(
     order = {tasks.task_id(t): n for n, t in enumerate(draw_list)}
     draws.compact(lambda r: order.get(r["draw_id"], len(order)))
     runs.compact(lambda r: r.get("task", 0))
-    # read back: every row has every column of the table
-    instance_rows = [r for r in read_rows(out, "instances", "draw_id") if r["draw_id"] in order]
-    run_rows = [r for r in read_rows(out, "runs", "task_id") if r["task_id"] in position]
-    return SweepResult(spec, out, instance_rows, run_rows, submitted, time.perf_counter() - started)
+    return dataclasses.replace(
+        collect(spec, out), submitted=submitted, wall_s=time.perf_counter() - started
+    )
+
+
+def collect(spec: SweepSpec, out: str | os.PathLike) -> SweepResult:
+    """What DIR holds of ``spec`` now (computing nothing): its instances' rows and its runs'
+    rows in the spec's order, every column of the table in each (also while a sweep runs).
+
+    Raises:
+        InputError: see :func:`prepare_dir`.
+    """
+    out = prepare_dir(out, spec, create=False)
+    draw_list = tasks.draw_tasks(spec)
+    order = {tasks.task_id(t): n for n, t in enumerate(draw_list)}
+    instance_rows = sorted(
+        (r for r in read_rows(out, "instances", "draw_id") if r["draw_id"] in order),
+        key=lambda r: order[r["draw_id"]],
+    )
+    position = {}
+    for row in instance_rows:
+        if row["kept"] and not row.get("error"):
+            number = order[row["draw_id"]]
+            for offset, run in enumerate(
+                tasks.run_tasks(spec, draw_list[number], json.loads(row["q0"]))
+            ):
+                position[tasks.task_id(tasks._identity(run))] = number * len(spec.settings) + offset
+    run_rows = sorted(
+        (r for r in read_rows(out, "runs", "task_id") if r["task_id"] in position),
+        key=lambda r: position[r["task_id"]],
+    )
+    return SweepResult(spec, out, instance_rows, run_rows, 0, 0.0)
