@@ -200,7 +200,8 @@ def test_the_dampers_hold_on_a_constructed_approach():
     assert inside.sum() > 30
     assert np.all(rates[inside] >= allowed[inside] - 2e-3)
     assert distance.min() >= qp.safety_distance - 2e-3
-    assert distance[-1] < 0.1  # it did approach: the reference was followed where allowed
+    # it did approach: the reference was followed where the dampers allowed it
+    assert distance[-1] < qp.safety_distance + 0.03
     assert np.max(log.tracking_error) < 1e-3
 
 

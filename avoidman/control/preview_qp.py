@@ -50,9 +50,13 @@ class PreviewQP(Controller):
     :math:`\tilde q`, and this is that check.
 
     Defaults: the preview settings are multiple preview's (t̃ = 5 s, weights 0.3/0.65/0.05,
-    K_v = 0.5, the GA as a local tracker) and the damper settings those of the QP baseline
-    (:math:`d_{\text{in}}` = 0.3 m, ξ = 0.1 m/s, :math:`d_s` = 0.02 m, tool 0.1 m), tuned on
-    ``planar_steps`` (docs/controllers.md). The weights order the three aims: the EE task
+    K_v = 0.5, the GA as a local tracker); :math:`d_{\text{in}}` = 0.3 m, ξ = 0.1 m/s and the
+    tool (0.1 m) are the QP baseline's, tuned on ``planar_steps``. The safety distance
+    :math:`d_s` = 0.1 m (the baseline's 0.02 m) is tuned on ``planar_steps`` and the static
+    study's development seed 1 only (24 instances; docs/controllers.md): there 0.02 / 0.1 /
+    0.15 m gave mean S 7262 / 8412 / 6032 and smallest non-EE clearance 6.2 / 9.8 / 13.9 cm on
+    ``planar_steps``, and on seed 1 0.02 / 0.1 m gave 24/24 successes both, mean S 6380 / 7874,
+    median clearance 5.5 / 9.8 cm; K_v = 1 instead of 0.5 gave 7658 and 9.8 cm. The weights order the three aims: the EE task
     (:math:`w_e = 10^6`) before the dampers (:math:`w_s = 10^3`) before the reference
     (:math:`w_r = 10^{-3}`, μ = 0): a damper's slack then costs :math:`10^6` times a deviation
     from the reference, so a damper yields only where it cannot hold together with the EE task,
@@ -86,7 +90,7 @@ class PreviewQP(Controller):
         weights: Sequence[float] = (0.3, 0.65, 0.05),
         kv: float | Sequence[float] = 0.5,
         influence_distance: float = 0.3,
-        safety_distance: float = 0.02,
+        safety_distance: float = 0.1,
         xi: float = 0.1,
         reference_weight: float = 1e-3,
         damping: float = 0.0,
