@@ -2,6 +2,7 @@
 
     python scripts/dynamic_study.py [--n 100] [--seed 0] [--workers 2] [--scheduler ADDRESS]
                                     [--controllers a,b,c] [--out DIR]
+    python scripts/dynamic_study.py --table DIR     # the tables of a sweep stopped part way
 
 The study is the bundled sweep spec ``dynamic_study`` (``avoidman sweep dynamic_study --out
 DIR`` runs it as it is) with this script's N, seed and controllers. The family is
@@ -25,10 +26,15 @@ planning and of the controller with the most successes against each other; the s
 split by whether the camera saw every obstacle before it met its link. Figures:
 ``success.png`` (success rates with their Wilson intervals) and ``clearance.png`` (per-run
 smallest clearance per controller).
+
+``--table DIR`` prints and writes the tables of a sweep in DIR that was stopped part way (the
+sweep fills its table instance by instance): the instances drawn up to the last one whose every
+run is done, and of those the kept ones with every run done.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -190,15 +196,11 @@ def figures(moving, runs, out: Path) -> list[Path]:
     return paths
 
 
-def main(argv=None) -> int:
-    description = __doc__.splitlines()[0]
-    result, controllers = run_study(
-        argv, description, "dynamic_study", default_controllers(), "dynamic_study"
-    )
-    out = result.out
-    runs = [r for r in result.runs if not r.get("error")]
-    params = {r["index"]: json.loads(r["params"]) for r in result.instances if r["params"]}
-    reasons = dynamic.count_skips(r["reason"] for r in result.instances if r["reason"])
+def tables(out: Path, instances: list[dict], runs: list[dict], controllers) -> int:
+    """Print and write the dynamic study's own tables and figures (module docstring)."""
+    runs = [r for r in runs if not r.get("error")]
+    params = {r["index"]: json.loads(r["params"]) for r in instances if r["params"]}
+    reasons = dynamic.count_skips(r["reason"] for r in instances if r["reason"])
     print("skips:", ", ".join(f"{kind}: {count}" for kind, count in reasons.items()) or "none")
     summary = {"skip_reasons": reasons}
     if runs:
@@ -213,13 +215,58 @@ def main(argv=None) -> int:
         summary.update({"moving": moving, "comparisons": pairs, "split_by_warning": split})
         print("figures:", ", ".join(str(p) for p in paths))
     spent = sum(r["run_wall_s"] for r in runs)
-    drawn = sum(r["wall_s"] for r in result.instances)
-    print(
-        f"{len(runs)} runs ({spent:.0f} s of runs, {drawn:.0f} s of draws), {result.wall_s:.0f} s"
-    )
+    drawn = sum(r["wall_s"] for r in instances)
+    print(f"{len(runs)} runs ({spent:.0f} s of runs), {len(instances)} draws ({drawn:.0f} s)")
     (out / "dynamic.json").write_text(json.dumps(_finite(summary), indent=1) + "\n")
     print(f"wrote {out / 'dynamic.md'}, {out / 'dynamic.json'}")
     return 0
+
+
+def partial_tables(out: Path) -> int:
+    """The tables of a sweep DIR stopped part way: the instances whose every run is done."""
+    from avoidman.sweep.store import read_rows
+
+    spec = json.loads((out / "sweep.json").read_text())["spec"]
+    controllers = [s["name"] for s in spec["settings"]]
+    instances = read_rows(out, "instances", "draw_id")
+    runs = [r for r in read_rows(out, "runs", "task_id") if not r.get("error")]
+    done = {i for i in {r["index"] for r in runs}}
+    done = {
+        i for i in done if {r["controller"] for r in runs if r["index"] == i} >= set(controllers)
+    }
+    last = max(done, default=-1)
+    # instance by instance: the drawn instances up to the last complete one, all of them done
+    drawn = [r for r in instances if r["index"] <= last]
+    missing = [r["index"] for r in drawn if r["kept"] and r["index"] not in done]
+    print(
+        f"partial sweep: instances 0..{last} drawn ({len(drawn)}), "
+        f"{sum(r['kept'] for r in drawn)} kept, all runs done for {len(done & set(range(last + 1)))}"
+        + (f"; incomplete: {missing}" if missing else "")
+    )
+    overall = dynamic.count_skips(r["reason"] for r in instances if r["reason"])
+    print(
+        f"all {len(instances)} drawn: {sum(r['kept'] for r in instances)} kept; skips: "
+        + ", ".join(f"{kind}: {count}" for kind, count in overall.items())
+    )
+    kept_runs = [r for r in runs if r["index"] in done and r["index"] <= last]
+    table = compare.table(kept_runs, controllers)
+    print(compare.format_table(table))
+    for pair in compare.comparisons(kept_runs, table):
+        print(compare.format_comparison(pair))
+    return tables(out, drawn, kept_runs, controllers)
+
+
+def main(argv=None) -> int:
+    first = argparse.ArgumentParser(add_help=False)
+    first.add_argument("--table", metavar="DIR")
+    known, rest = first.parse_known_args(argv)
+    if known.table:
+        return partial_tables(Path(known.table))
+    description = __doc__.splitlines()[0]
+    result, controllers = run_study(
+        rest, description, "dynamic_study", default_controllers(), "dynamic_study"
+    )
+    return tables(result.out, result.instances, result.runs, controllers)
 
 
 def _finite(value):
