@@ -164,6 +164,13 @@ REFUSED = [
     ([*VIEW, "--port", "70000"], ["--port"]),
     ([*VIEW, "--order", "4"], ["--order"]),
     (["view", "nothing", *PLANAR_Q, "--no-hold"], ["unknown robot"]),
+    # ------------------------------------------------------------------------------ sweep
+    (["sweep", "static_study", "--out", "{file}"], ["--out", "existing file"]),
+    (["sweep", "static_study", "--out", "{below_file}"], ["--out", "existing file"]),
+    (["sweep", "static_study", "--out", "{unwritable}"], ["--out", "cannot write"]),
+    (["sweep", "nothing.toml", "--out", "{new}"], ["nothing.toml"]),
+    (["sweep", "{missing_toml}", "--out", "{new}"], ["missing.toml"]),
+    (["sweep", "static_study", "--out", "{new}", "--workers", "0"], ["--workers"]),
     # ------------------------------------------------------------------------------- demo
     ([*DEMO, "--out", "{file}"], ["--out", "existing file"]),
     ([*DEMO, "--out", "{unwritable}"], ["--out", "cannot write"]),

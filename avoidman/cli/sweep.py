@@ -26,10 +26,15 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from .._validation import check_count
     from ..sweep.report import report
     from ..sweep.runner import collect, run_sweep
     from ..sweep.spec import load_spec
+    from .output import check_output_dir
 
+    if args.workers is not None:
+        check_count(args.workers, "--workers", minimum=1)
+    check_output_dir(args.out, "--out")
     spec = load_spec(args.spec)
     if args.status:
         result = collect(spec, args.out)
