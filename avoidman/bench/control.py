@@ -28,7 +28,7 @@ from .core import NUMPY_ENGINE, Record, Settings, Timing, compiled_engine
 SCENARIOS = {"planar": "planar_steps", "PA10": "pa10_corner"}
 MOVING = "planar_moving"
 BUDGETS = {"planar": 1.0e-3, "PA10": 2.5e-3}
-#: The preview QP's period budgets (issue 11: ≤ 2 ms planar, ≤ 5 ms PA10).
+#: The preview QP's period budgets (≤ 2 ms planar, ≤ 5 ms PA10).
 PREVIEW_QP_BUDGETS = {"planar": 2.0e-3, "PA10": 5.0e-3}
 #: Simulated seconds of each registered controller's timed run (at most the experiment's).
 REGISTERED_SPAN_S = 10.0
