@@ -1,4 +1,5 @@
-"""The intervals and the paired test of the study tables: Wilson, Student t, exact McNemar."""
+"""The intervals and the paired test of the study tables: Wilson, Student t (scipy), exact
+McNemar."""
 
 from __future__ import annotations
 
