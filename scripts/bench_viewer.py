@@ -26,15 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from avoidman.cli.demo import DEMOS
+from avoidman.cli.demo import DEFAULT_CONTROLLER, DEMOS
 from avoidman.cli.simulate import controller_hints, make_controller, run_scenario, scenario_viewer
 from avoidman.scenario import load_scenario
 
 
 def run_once(which: str, mode: str, duration: float, out: Path) -> dict:
-    scenario_name, controller_name = DEMOS[which]
-    scenario = load_scenario(scenario_name)
-    controller = make_controller(controller_name, controller_hints(scenario))
+    scenario = load_scenario(DEMOS[which])
+    controller = make_controller(DEFAULT_CONTROLLER, controller_hints(scenario))
     viewer = None
     calls: list[float] = []
     if mode != "none":

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from avoidman.cli import main
+from avoidman.cli.demo import DEFAULT_CONTROLLER
 
 SUMMARY_KEYS = {
     "controller",
@@ -65,8 +66,19 @@ def test_demo_without_viewer_writes_the_replay(tmp_path, capsys):
     assert main(["demo", "--no-viewer", "--out", str(out), "--duration", "1", "--quiet"]) == 0
     html = (out / "replay.html").read_text()
     assert "<script" in html and "http://" not in html.split("<script", 1)[1][:200]
-    assert json.loads((out / "summary.json").read_text())["scenario"] == "planar_steps"
-    assert "multiple preview" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "planar_steps" and summary["controller"] == DEFAULT_CONTROLLER
+    assert f"planar_steps, {DEFAULT_CONTROLLER}:" in capsys.readouterr().out
+
+
+def test_demo_runs_the_controller_it_is_given(tmp_path, capsys):
+    out = tmp_path / "demo"
+    argv = ["demo", "--no-viewer", "--out", str(out), "--duration", "0.5", "--quiet"]
+    assert main([*argv, "--controller", "closest"]) == 0
+    assert json.loads((out / "summary.json").read_text())["controller"] == "closest"
+    assert "planar_steps, closest:" in capsys.readouterr().out
+    assert main([*argv, "--controller", "nosuch"]) == 2  # argparse: one line, the choices
+    assert "nosuch" in capsys.readouterr().err
 
 
 def test_simulate_can_record_an_html_replay(tmp_path):

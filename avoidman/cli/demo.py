@@ -6,10 +6,11 @@ import json
 
 from . import _live
 
-DEMOS = {
-    "planar": ("planar_steps", "multiple"),
-    "pa10": ("pa10_corner", "multiple"),
-}
+#: The bundled scenario of each demo.
+DEMOS = {"planar": "planar_steps", "pa10": "pa10_corner"}
+
+#: The controller the demo runs unless ``--controller`` names another.
+DEFAULT_CONTROLLER = "multiple"
 
 
 def register(subparsers) -> None:
@@ -24,7 +25,15 @@ def register(subparsers) -> None:
             "during the run stops it and still writes what was recorded."
         ),
     )
+    from ..control import controller_names
+
     parser.add_argument("which", nargs="?", choices=sorted(DEMOS), default="planar")
+    parser.add_argument(
+        "--controller",
+        choices=controller_names(),
+        default=DEFAULT_CONTROLLER,
+        help=f"the registered controller to run (default {DEFAULT_CONTROLLER})",
+    )
     parser.add_argument("--no-viewer", dest="viewer", action="store_false", help="no live view")
     parser.add_argument("--out", default="avoidman-out", help="output directory")
     parser.add_argument("--seed", type=int, default=0)
@@ -49,7 +58,7 @@ def run(args) -> int:
 
         server.prestart(args.port)
     # numba compiles the run's kernels in a child process; numpy computes meanwhile
-    with Warmup(*DEMOS[args.which]) as warmup:
+    with Warmup(DEMOS[args.which], args.controller) as warmup:
         if args.viewer and (url := server.prestarted_url(args.port)) is not None:
             print(f"meshcat: {url}", flush=True)  # the scene follows in a moment
         return _run(args, out, warmup, quiet_viewer=url is not None)
@@ -66,10 +75,9 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
         write_figures,
     )
 
-    scenario_name, controller_name = DEMOS[args.which]
-    scenario = load_scenario(scenario_name)
+    scenario = load_scenario(DEMOS[args.which])
     options = run_options(scenario, args)  # checked before the viewer starts
-    controller = make_controller(controller_name, controller_hints(scenario))
+    controller = make_controller(args.controller, controller_hints(scenario))
     viewer = scenario_viewer(
         scenario, live=args.viewer, port=args.port, open_browser=args.open, quiet=quiet_viewer
     )
@@ -89,7 +97,7 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
             print(f"interrupted at t = {float(log.t[-1]):.3g} s; what was recorded is written")
         verdict = "collided" if summary["collided"] else "tracked the path without a collision"
         print(
-            f"{scenario.name}, {controller.name} preview: {verdict}; "
+            f"{scenario.name}, {controller.name}: {verdict}; "
             f"min S = {summary['min_S']:.4g}, max tracking error = "
             f"{summary['max_tracking_error_m'] * 1e3:.3g} mm"
         )
