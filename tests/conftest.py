@@ -1,12 +1,17 @@
 """Fixtures shared by the test modules: the robots and bundled scenarios most tests use.
 
 Loaded once per session; the tests treat them as read-only (a test that changes a robot loads
-its own copy).
+its own copy). Hypothesis runs without its per-example deadline: on a shared machine a slow
+example is the scheduler's doing, not a failure of the code (no timed assertions in tests).
 """
 
 import pytest
+from hypothesis import settings
 
 import avoidman as am
+
+settings.register_profile("avoidman", deadline=None)
+settings.load_profile("avoidman")
 
 
 @pytest.fixture(scope="session")

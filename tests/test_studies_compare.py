@@ -1,15 +1,16 @@
 """The study table's statistics and paired comparisons against independent computations."""
 
+import itertools
 import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
 from avoidman.sweep import compare
-from avoidman.sweep.stats import mcnemar, mean_interval, wilson
+from avoidman.sweep.stats import mcnemar, mean_interval, paired_differences, wilson
 
 
 def test_wilson_interval_matches_known_values():
@@ -89,3 +90,63 @@ def test_table_counts_and_pairs_by_instance():
     assert pairs["closest", "multiple"]["a_only"] == 1
     text = compare.format_table(rows)
     assert "| closest | 4 / 5" in text
+
+
+def _signed_rank_p_by_enumeration(d: np.ndarray) -> float:
+    """Two-sided exact signed-rank p by listing all 2^n sign patterns (no ties, no zeros)."""
+    ranks = stats.rankdata(np.abs(d))
+    observed = ranks[d > 0].sum()
+    totals = np.array(
+        [
+            sum(r for r, s in zip(ranks, signs, strict=True) if s)
+            for signs in itertools.product((False, True), repeat=d.size)
+        ]
+    )
+    tail = min((totals <= observed).mean(), (totals >= observed).mean())
+    return min(1.0, 2.0 * tail)
+
+
+@settings(max_examples=60)
+@given(st.lists(st.floats(-5, 5, allow_nan=False), min_size=2, max_size=9, unique=True))
+def test_paired_differences_match_an_enumerated_signed_rank_test(a):
+    a = np.array(a)
+    b = np.zeros_like(a) + 0.123456
+    assume(np.all(a != b))  # no zero difference
+    d = a - b
+    result = paired_differences(a, b)
+    assert result["n"] == a.size
+    assert result["mean"] == pytest.approx(d.mean())
+    assert (result["a_higher"], result["b_higher"], result["ties"]) == (
+        int((d > 0).sum()),
+        int((d < 0).sum()),
+        0,
+    )
+    if np.unique(np.abs(d)).size == d.size:  # no tied magnitudes: the exact distribution
+        assert result["wilcoxon_p"] == pytest.approx(_signed_rank_p_by_enumeration(d), rel=1e-9)
+
+
+def test_paired_differences_leave_out_missing_pairs_and_count_ties():
+    result = paired_differences([1.0, 2.0, None, math.nan, 5.0], [1.0, 1.0, 3.0, 4.0, 4.0])
+    assert result["n"] == 3 and result["ties"] == 1 and result["a_higher"] == 2
+    assert result["mean"] == pytest.approx(2.0 / 3.0)
+    assert paired_differences([1.0, 2.0], [1.0, 2.0])["wilcoxon_p"] == 1.0
+    assert paired_differences([], [])["n"] == 0
+
+
+def test_comparisons_carry_the_paired_differences_of_s_and_clearance():
+    outcomes = {"multiple": [True, False, True, True], "qp": [True, True, True, True]}
+    runs = _runs(outcomes)
+    for r in runs:  # qp: 50 more S on every instance, 1 cm less clearance
+        if r["controller"] == "qp":
+            r["mean_S"] += 50.0
+            r["min_non_ee_clearance_m"] -= 0.01
+    rows = compare.table(runs, list(outcomes))
+    pair = {(c["a"], c["b"]): c for c in compare.comparisons(runs, rows)}["qp", "multiple"]
+    s = pair["differences"]["mean_S"]
+    by_instance = {(r["controller"], r["index"]): r["mean_S"] for r in runs}
+    expected = np.mean([by_instance["qp", i] - by_instance["multiple", i] for i in range(4)])
+    assert s["mean"] == pytest.approx(expected) and s["a_higher"] == 4
+    clearance = pair["differences"]["min_non_ee_clearance_m"]
+    assert clearance["mean"] == pytest.approx(-0.01) and clearance["b_higher"] == 4
+    line = compare.format_comparison(pair)
+    assert "mean S a − b" in line and "-1.0 cm" in line and "Wilcoxon p" in line

@@ -7,7 +7,8 @@ A *run* here is one row of a study or sweep table: a dict with at least ``seed``
 instance by instance (paired): for every controller, against multiple preview and against the
 best baseline (the local method of the field with the most successes, ties broken by mean S;
 docs/theory.md §11), the instances where exactly one of the two succeeds and the exact
-McNemar p of those discordant pairs.
+McNemar p of those discordant pairs, and the paired differences of mean S and of the smallest
+non-EE clearance (:data:`MEASURES`) with their Wilcoxon signed-rank p.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from .stats import mcnemar, mean_interval, wilson
+from .stats import mcnemar, mean_interval, paired_differences, wilson
 
 #: The field's standard local methods (docs/theory.md §11), the baselines of every comparison.
 BASELINES = ("closest", "qp")
 #: The controller every other is compared with first.
 REFERENCE = "multiple"
+#: The measures compared instance by instance beside success (row field: label).
+MEASURES = {"mean_S": "mean S", "min_non_ee_clearance_m": "min non-EE clearance"}
 
 
 def _key(run: dict) -> tuple:
@@ -77,7 +80,8 @@ def table(runs: Sequence[dict], controllers: Sequence[str]) -> list[dict]:
 
 def paired(runs: Sequence[dict], a: str, b: str, field: str = "success") -> dict:
     """``a`` against ``b`` on the instances both ran: the discordant and concordant counts of
-    ``field`` (a boolean of the row) and the exact McNemar p."""
+    ``field`` (a boolean of the row) and the exact McNemar p; under ``differences``, the paired
+    differences a − b of each of :data:`MEASURES` (:func:`~avoidman.sweep.stats.paired_differences`)."""
     ra, rb = _valid(runs, a), _valid(runs, b)
     common = sorted(set(ra) & set(rb))
     ok_a = [bool(ra[k][field]) for k in common]
@@ -93,6 +97,12 @@ def paired(runs: Sequence[dict], a: str, b: str, field: str = "success") -> dict
         "both": sum(x and y for x, y in zip(ok_a, ok_b, strict=True)),
         "neither": sum(not x and not y for x, y in zip(ok_a, ok_b, strict=True)),
         "mcnemar_p": mcnemar(only_a, only_b),
+        "differences": {
+            measure: paired_differences(
+                [ra[k].get(measure) for k in common], [rb[k].get(measure) for k in common]
+            )
+            for measure in MEASURES
+        },
     }
 
 
@@ -138,10 +148,24 @@ def format_table(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
-def format_comparison(c: dict) -> str:
-    """One paired comparison in a line."""
+def _difference(measure: str, d: dict) -> str:
+    scale, unit, digits = (100.0, " cm", 1) if measure.endswith("_m") else (1.0, "", 0)
+    low, high = (scale * v for v in d["ci95"])
     return (
+        f"{MEASURES[measure]} a − b {scale * d['mean']:+.{digits}f}{unit} "
+        f"({low:+.{digits}f} … {high:+.{digits}f}), a higher in {d['a_higher']}, b in "
+        f"{d['b_higher']}, Wilcoxon p = {d['wilcoxon_p']:.3g}"
+    )
+
+
+def format_comparison(c: dict) -> str:
+    """One paired comparison in a line: success (McNemar), then each measure's differences."""
+    line = (
         f"{c['a']} vs {c['b']} ({c['instances']} instances): {c['a']} only {c['a_only']}, "
         f"{c['b']} only {c['b_only']}, both {c['both']}, neither {c['neither']}; exact McNemar "
         f"p = {c['mcnemar_p']:.3g}"
     )
+    for measure, d in c.get("differences", {}).items():
+        if d["n"]:
+            line += f"; {_difference(measure, d)}"
+    return line

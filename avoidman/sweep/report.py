@@ -74,7 +74,8 @@ def report(result: SweepResult, *, figures: bool = True, quiet: bool = False) ->
         }
     )
     (result.out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (result.out / "table.md").write_text(text + "\n")
+    lines = "".join(f"- {compare.format_comparison(pair)}\n" for pair in pairs)
+    (result.out / "table.md").write_text(text + "\n" + (f"\nPaired:\n\n{lines}" if pairs else ""))
     say(
         f"wrote {result.out / 'runs.parquet'}, summary.json, table.md"
         + "".join(f", {p.name}" for p in paths)

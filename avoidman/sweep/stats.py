@@ -1,5 +1,5 @@
-"""The intervals and the paired test of the study tables: Wilson, Student t (scipy), exact
-McNemar."""
+"""The intervals and the paired tests of the study tables: Wilson, Student t (scipy), exact
+McNemar, and the paired differences of a measure with the Wilcoxon signed-rank test (scipy)."""
 
 from __future__ import annotations
 
@@ -55,3 +55,32 @@ def mcnemar(only_a: int, only_b: int) -> float:
         return 1.0
     tail = sum(math.comb(n, k) for k in range(min(only_a, only_b) + 1)) / 2.0**n
     return float(min(1.0, 2.0 * tail))
+
+
+def paired_differences(a: Iterable[float], b: Iterable[float]) -> dict:
+    """The differences ``d_k = a_k − b_k`` of a measure on the same instances (pairs where either
+    value is missing or not finite are left out): their count, mean with its 95 % Student t
+    interval, how many are positive, negative and zero, and the two-sided Wilcoxon signed-rank p
+    of the non-zero ones (exact for fewer than 50 without ties, as scipy decides; 1 when every
+    difference is zero).
+    """
+    from scipy import stats
+
+    pairs = [
+        (float(x), float(y))
+        for x, y in zip(a, b, strict=True)
+        if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)
+    ]
+    d = np.array([x - y for x, y in pairs], dtype=float)
+    mean, low, high = mean_interval(d)
+    nonzero = d[d != 0.0]
+    p = float(stats.wilcoxon(nonzero).pvalue) if nonzero.size else 1.0
+    return {
+        "n": int(d.size),
+        "mean": mean,
+        "ci95": [low, high],
+        "a_higher": int((d > 0).sum()),
+        "b_higher": int((d < 0).sum()),
+        "ties": int((d == 0).sum()),
+        "wilcoxon_p": p,
+    }
