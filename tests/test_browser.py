@@ -281,8 +281,9 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
         assert url in held
         with urllib.request.urlopen(url, timeout=10) as page:
             assert page.status == 200 and b"MeshCat" in page.read()
-        # nothing streams any more: virtual time waits for the scene and the recording to load
-        replay = _image(screenshot(url, tmp_path / "held.png", browser=chromium))
+        # a new page loads the whole recorded run over the websocket, which on a loaded machine
+        # takes longer than any fixed virtual-time budget: real time, as for the live shots
+        replay, _ = _live_shot(url, tmp_path / "held.png", chromium)
         assert _ellipsoid_pixels(replay).sum() > PRESENT / 2
         demo.send_signal(signal.SIGINT)
         _, stderr = demo.communicate(timeout=60)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import avoidman as am
@@ -76,3 +77,43 @@ def test_importing_avoidman_leaves_the_urdf_tools_for_later():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False", "True"]
+
+
+def _scene_messages(web_url: str, quiet_s: float = 3.0) -> list[dict]:
+    """What the server sends a browser that connects now, decoded, until ``quiet_s`` of silence."""
+    import asyncio
+
+    import umsgpack
+    from tornado.websocket import websocket_connect
+
+    address = web_url.split("//", 1)[1].split("/", 1)[0]
+
+    async def read() -> list[dict]:
+        socket = await websocket_connect(f"ws://{address}/", max_message_size=1 << 30)
+        messages = []
+        try:
+            while True:
+                raw = await asyncio.wait_for(socket.read_message(), quiet_s)
+                if raw is None:
+                    break
+                messages.append(umsgpack.unpackb(raw))
+        except asyncio.TimeoutError:
+            pass
+        socket.close()
+        return messages
+
+    return asyncio.run(read())
+
+
+def test_a_browser_that_connects_after_a_recording_gets_the_scene_before_its_animation():
+    robot = am.load_robot("planar4", load_geometry=False)
+    q = np.array([0.3, 0.5, -0.4, 0.6])
+    with Viewer(robot, live=True, quiet=True) as viewer:
+        viewer.start_recording(fps=30)
+        for k in range(5):
+            viewer.display(q + 0.05 * k, am.analyze(robot, q + 0.05 * k), force=True)
+        viewer.stop_recording(play_live=True)
+        messages = _scene_messages(viewer.url)
+    kinds = [m["type"] for m in messages]
+    assert kinds.count("set_animation") == 1 and kinds[-1] == "set_animation"
+    assert "set_object" in kinds[:-1]  # the animated nodes exist before the animation arrives

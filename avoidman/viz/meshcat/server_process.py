@@ -9,8 +9,11 @@ avoidman. It is meshcat's own ``ZMQWebSocketBridge`` with three changes: the web
 on 127.0.0.1 only (meshcat's binds every interface), ports are searched upwards from the given
 ones up to 65535, and one request may carry many commands (:data:`BATCH`, then type, path and
 data frames for each, handled one by one as meshcat does, with one reply), so that a frame of
-the viewer costs one request rather than one per node. :data:`CLIENTS` asks how many browsers
-are connected. With ``--parent`` it stops when that process is gone. It prints
+the viewer costs one request rather than one per node, and a browser that connects is sent the
+scene's animations after every object, property and transform (meshcat sends each node's
+animation with the node, so the recorded run, stored at the root, came first: the page applied
+it to a scene that did not exist yet and drew nothing, the held view of a finished run was
+empty). :data:`CLIENTS` asks how many browsers are connected. With ``--parent`` it stops when that process is gone. It prints
 ``zmq_url=...`` and ``web_url=...`` on two lines, then nothing more.
 """
 
@@ -79,6 +82,20 @@ def _bridge_class():
             if port > 65535 or port >= first + PORT_ATTEMPTS:
                 raise NoFreePort(f"no free ZeroMQ port from {first} up")
             return super().setup_zmq(url)
+
+        def send_scene(self, websocket):
+            animations = []
+            for node in zmqserver.walk(self.tree):
+                if node.object is not None:
+                    websocket.write_message(node.object, binary=True)
+                for message in node.properties:
+                    websocket.write_message(message, binary=True)
+                if node.transform is not None:
+                    websocket.write_message(node.transform, binary=True)
+                if node.animation is not None:
+                    animations.append(node.animation)
+            for message in animations:  # last: they animate the nodes sent above
+                websocket.write_message(message, binary=True)
 
         def handle_zmq(self, frames):
             if frames[0] == CLIENTS:
