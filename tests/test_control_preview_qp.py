@@ -36,6 +36,7 @@ class Window:
 
     def __init__(self, scene, target, velocity=None):
         self.scene = scene
+        self.velocities = ()  # the objects stand still
         self.target = np.asarray(target, dtype=float)
         self.speed = np.zeros_like(self.target) if velocity is None else velocity
 

@@ -8,10 +8,12 @@ from wall_case import pa10_under_a_wall
 
 import avoidman as am
 from avoidman.control import ControlContext, LoopState, QPDamper, arm_contacts, make_controller
+from avoidman.control.contacts import object_approach
 from avoidman.control.law import resolve_task
 from avoidman.control.limits import joint_rate_bounds
 from avoidman.errors import InputError
 from avoidman.scene import Box, Scene
+from avoidman.scene.motion import Twist
 from avoidman.sim.loop import simulate
 
 STEPS = am.load_scenario("planar_steps")
@@ -20,8 +22,9 @@ WALL = Scene(Box([0.45, 0.0, 0.45], [0.1, 1.0, 0.9]))
 
 
 class Window:
-    def __init__(self, scene):
+    def __init__(self, scene, velocities=()):
         self.scene = scene
+        self.velocities = velocities
 
 
 class Recording(QPDamper):
@@ -48,7 +51,7 @@ class Recording(QPDamper):
         return super().command(t, q, window, state)
 
 
-def solved(robot, scene, q, seed, **params):
+def solved(robot, scene, q, seed, velocities=(), **params):
     controller = QPDamper(**params)
     controller.reset(ControlContext(robot, None, q0=q.copy(), dt=1 / 30))
     rng = np.random.default_rng(seed)
@@ -58,7 +61,7 @@ def solved(robot, scene, q, seed, **params):
         robot.ee_position(q) + rng.normal(scale=0.01, size=3),
         rng.normal(scale=0.1, size=3),
     )
-    command = controller.command(0.0, q, Window(scene), state)
+    command = controller.command(0.0, q, Window(scene, velocities), state)
     task = resolve_task(state.ee_jacobian, state.task_velocity, np.zeros(robot.n))[0]
     return controller, state, command, task + command.null_velocity
 
@@ -80,6 +83,44 @@ def test_one_solution_keeps_every_damper_and_every_bound(seed):
     assert np.all(found.rows @ qdot >= controller.damper_bound(found.distance) - slack - 1e-6)
     low, high = joint_rate_bounds(q, PA10.lower, PA10.upper, PA10.velocity_limit, 1 / 30)
     assert np.all(qdot >= low - 1e-6) and np.all(qdot <= high + 1e-6)
+
+
+@settings(max_examples=30)
+@given(seed=st.integers(0, 10**6), speed=st.floats(0.02, 0.3))
+def test_a_moving_object_counts_in_its_damper(seed, speed):
+    """The wall moves at `speed` towards the arm (and turns): each damper bounds the distance's
+    rate in the moving world, ḋ = nᵀ(J q̇ − v_o) ≥ −ξ(d − d_s)/(d_in − d_s), with v_o the
+    velocity of the wall's point nearest the link, computed here from the twist directly."""
+    q = PA10.random_configurations(1, seed=seed)[0]
+    twist = Twist(
+        np.array([-speed, 0.0, 0.0]), np.array([0.0, 0.0, 0.2]), np.array(WALL.objects[0].center)
+    )
+    controller, state, command, qdot = solved(
+        PA10, WALL, q, seed, velocities=(twist,), influence_distance=1.0
+    )
+    assert not command.info["qp_failed"]
+    found = arm_contacts(
+        PA10, WALL, state, per_object=True, reach=1.0, tool_length=controller.tool_length
+    )
+    nearest = found.point - found.distance[:, None] * found.normal  # on the wall
+    v_o = twist.linear + np.cross(twist.angular, nearest - twist.point)
+    rate = found.rows @ qdot - np.einsum("kd,kd->k", found.normal, v_o)
+    slack = command.info.get("max_slack", 0.0)
+    assert np.all(rate >= controller.damper_bound(found.distance) - slack - 1e-6)
+    np.testing.assert_allclose(
+        object_approach(found, (twist,)), np.einsum("kd,kd->k", found.normal, v_o), atol=1e-12
+    )
+
+
+def test_a_standing_object_has_no_approach_term():
+    q = PA10.random_configurations(1, seed=3)[0]
+    _, state, _, _ = solved(PA10, WALL, q, 3)
+    found = arm_contacts(PA10, WALL, state, per_object=True, reach=1.0)
+    still = Twist(np.zeros(3), np.zeros(3), np.zeros(3))
+    assert np.all(object_approach(found, (still,)) == 0.0)
+    assert np.all(object_approach(found, None) == 0.0) and object_approach(found, ()).size == len(
+        found
+    )
 
 
 def test_far_from_every_object_it_is_the_minimum_norm_ee_law():

@@ -1,4 +1,4 @@
-"""The arm's points nearest the visible objects, with their distance rows ḋ = nᵀ J q̇."""
+"""The arm's points nearest the visible objects, with their distance rows ḋ = nᵀ(J q̇ − v_o)."""
 
 from __future__ import annotations
 
@@ -141,3 +141,37 @@ def _scene_rows(robot, dim: int) -> np.ndarray | None:
     if all(axis in rows for axis in range(dim)):
         return np.array([rows.index(axis) for axis in range(dim)])
     return None
+
+
+def object_approach(contacts: Contacts, velocities) -> np.ndarray:
+    r"""How fast each contact's object moves towards its link point, :math:`n^\top v_o`, (k,).
+
+    With an object moving at twist (v, ω) about its reference point c (``window.velocities``,
+    :class:`~avoidman.scene.motion.Twist`), its point nearest the link,
+    :math:`x_o = x_i(s^*) - D_i n`, moves at :math:`v_o = v + \omega \times (x_o - c)`, and the
+    distance changes at
+
+    .. math::
+
+        \dot D_i = n^\top \big(J_i(s^*)\, \dot q - v_o\big)
+            = a_i^\top \dot q - n^\top v_o
+
+    (docs/theory.md §11). Zeros for standing objects, or when ``velocities`` is empty or None.
+
+    Args:
+        contacts: the contacts, measured against the objects of the visible scene.
+        velocities: one twist per object of that scene, in its order.
+    """
+    k = len(contacts)
+    if not k or not velocities:
+        return np.zeros(k)
+    dim = contacts.point.shape[1]
+    approach = np.zeros(k)
+    for row in range(k):
+        twist = velocities[int(contacts.object_index[row])]
+        if twist.is_zero:
+            continue
+        nearest = np.zeros(3)
+        nearest[:dim] = contacts.point[row] - contacts.distance[row] * contacts.normal[row]
+        approach[row] = contacts.normal[row] @ twist.velocity_of(nearest)[:dim]
+    return approach

@@ -134,7 +134,7 @@ class PreviewQP(Controller):
         state = self.state_at(t, q, window, state)
         preview = self.preview.command(t, q, window, state)
         task, null, _ = resolve_task(state.ee_jacobian, state.task_velocity, preview.null_velocity)
-        command = self.qp.solve(state, window.scene, task + null)
+        command = self.qp.solve(state, window.scene, task + null, window.velocities)
         command.future_shapes = preview.future_shapes
         command.future_times = preview.future_times
         command.future_fitness = preview.future_fitness

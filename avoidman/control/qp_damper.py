@@ -9,7 +9,7 @@ import numpy as np
 from .._validation import check_nonnegative, check_positive
 from ..errors import InputError
 from .base import Command, Controller
-from .contacts import arm_contacts
+from .contacts import arm_contacts, object_approach
 from .law import resolve_task, shape_error
 from .limits import joint_rate_bounds
 from .registry import register_controller
@@ -35,15 +35,17 @@ class QPDamper(Controller):
 
         \text{s.t.}\quad J_n \dot q + e = \dot x, \qquad
             n_i^\top J_i(s_i^*)\, \dot q + \sigma_i
-            \ \ge\ -\xi\, \frac{d_i - d_s}{d_{\text{in}} - d_s}
+            \ \ge\ -\xi\, \frac{d_i - d_s}{d_{\text{in}} - d_s} + n_i^\top v_{o,i}
             \quad \text{for every link and visible object with } d_i < d_{\text{in}},
         \qquad \underline{\dot q} \le \dot q \le \overline{\dot q},
 
     with :math:`\dot x = \dot r_d + K_p (r_d - r)` the EE task, :math:`d_i`, :math:`n_i`,
     :math:`s_i^*` the exact distance, normal and nearest point of link i to the object
     (docs/theory.md §10; the tool at the EE is left to the EE task), so
-    :math:`\dot d_i = n_i^\top J_i(s_i^*) \dot q` (Faverjon and Tournassoud 1987; Kanoun et al.
-    2011), and the joint bounds those of the position and velocity limits over one period,
+    :math:`\dot d_i = n_i^\top (J_i(s_i^*) \dot q - v_{o,i})` (Faverjon and Tournassoud 1987;
+    Kanoun et al. 2011), :math:`v_{o,i}` the velocity of the object's nearest point as the camera
+    sees it (zero for a standing object; :func:`~avoidman.control.contacts.object_approach`), so
+    that an object moving towards a link counts in the damper as the link's own approach, and the joint bounds those of the position and velocity limits over one period,
     :math:`\max(-\dot q_{\max}, (q_{\min} - q)/\Delta t) \le \dot q \le
     \min(\dot q_{\max}, (q_{\max} - q)/\Delta t)` (pink's and mink's configuration limits). The
     damper lets a link approach an object at most at speed ξ, slowing linearly to zero at the
@@ -161,15 +163,18 @@ class QPDamper(Controller):
 
     def command(self, t, q, window, state=None) -> Command:
         state = self.state_at(t, q, window, state)
-        return self.solve(state, window.scene, self.reference_velocity(t, q, window, state))
+        reference = self.reference_velocity(t, q, window, state)
+        return self.solve(state, window.scene, reference, window.velocities)
 
-    def solve(self, state, scene, reference: np.ndarray | None = None) -> Command:
+    def solve(self, state, scene, reference: np.ndarray | None = None, velocities=None) -> Command:
         r"""The QP of the period (class docstring) with :math:`w_p \|\dot q - \dot q_r\|^2`.
 
         Args:
             state: the loop's state (q, tips, Jacobians, the EE task).
             scene: the visible scene (``window.scene``; ``None``: no object).
             reference: :math:`\dot q_r`, (n,), or ``None`` (no reference term).
+            velocities: the twists of the scene's objects (``window.velocities``), or ``None``
+                (every object standing).
 
         Returns:
             The command: v = :math:`\dot q^* - J_n^+ \dot x` (the null-space part while the
@@ -211,7 +216,10 @@ class QPDamper(Controller):
                 qdot = None
         info = {"dampers": k, "qp_failed": False, "fast": qdot is not None}
         if qdot is None:
-            x = self._solve_qp(ee, state.task_velocity, target, weight, contacts, low, high)
+            approach = None if contacts is None else object_approach(contacts, velocities)
+            x = self._solve_qp(
+                ee, state.task_velocity, target, weight, contacts, low, high, approach
+            )
             if x is None:  # no solution found: the EE task alone (the loop's law)
                 info["qp_failed"] = True
                 return Command(None, info=info)
@@ -236,7 +244,7 @@ class QPDamper(Controller):
         gram = ee @ ee.T + (curvature / self.task_weight) * np.eye(ee.shape[0])
         return centre + ee.T @ np.linalg.solve(gram, task_velocity - ee @ centre)
 
-    def _solve_qp(self, ee, task_velocity, target, weight, contacts, low, high):
+    def _solve_qp(self, ee, task_velocity, target, weight, contacts, low, high, approach=None):
         """x = [q̇, e, σ] from the solver, or ``None``."""
         from qpsolvers import solve_qp
 
@@ -258,5 +266,7 @@ class QPDamper(Controller):
         if k:
             g = -np.hstack([contacts.rows, np.zeros((k, m)), np.eye(k)])
             h = -self.damper_bound(contacts.distance)
+            if approach is not None:  # the objects' own motion towards the links
+                h = h - approach
         options = dict(lb=lb, ub=ub, solver=self.solver, **self._options)
         return solve_qp(np.diag(weights), c, g, h, a, task_velocity, **options)
