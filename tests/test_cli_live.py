@@ -113,6 +113,9 @@ def test_ctrl_c_during_a_demo_stops_it_and_writes_what_was_recorded(tmp_path):
     proc = _start(["demo", "--out", str(out), "--duration", "40", "--no-hold", "--quiet"])
     try:
         _read_until(proc.stdout, "meshcat: http://127.0.0.1:")
+        # the URL comes first, the run after the scenario and the start shape (seconds on a
+        # loaded machine): Ctrl-C a few seconds after the run says it has started
+        _read_until(proc.stdout, "running planar_steps with multiple")
         time.sleep(4.0)  # paced at real time: a few seconds into the 40 s run
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=120)

@@ -85,6 +85,14 @@ def _run(args, out, warmup, quiet_viewer: bool) -> int:
         if viewer.live and not args.fast:
             viewer.pace(args.speed)
         viewer.start_recording(fps=30)
+        pace = (
+            "as fast as possible"
+            if args.fast or not viewer.live
+            else f"at {args.speed:g}× real time"
+        )
+        print(
+            f"running {scenario.name} with {controller.name}, {pace} (Ctrl-C stops it)", flush=True
+        )
         with _live.stop_on_interrupt() as stop:
             log = run_scenario(scenario, controller, args, viewer, stop, options)
         viewer.stop_recording(play_live=True)
