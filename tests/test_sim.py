@@ -313,3 +313,42 @@ def test_non_ee_clearance_leaves_out_every_link_that_ends_at_the_ee():
     log = simulate(robot, path, NoPreview(), scene=wall, q0=q0, duration=0.5, progress=False)
     np.testing.assert_array_equal(log.clearance_non_ee, log.link_clearance[:, :5].min(axis=1))
     assert np.all(log.clearance <= log.clearance_non_ee)
+
+
+def test_a_camera_with_memory_keeps_the_standing_objects_it_saw_and_nothing_else(hidden_world):
+    """With ``memory=True`` each period's window holds what is in view and the standing objects
+    seen before: every object in it was in view at that or an earlier period (dense sampling),
+    "ahead" stays after it leaves the view, the moving "falling" only while in view."""
+    from avoidman.sim.fov import PathFieldOfView
+
+    robot, path, scene = hidden_world
+
+    class Windows(NoPreview):
+        name = "window probe"
+        horizon = 3.0
+
+        def reset(self, context):
+            super().reset(context)
+            self.log = []
+
+        def command(self, t, q, window, state=None):
+            self.log.append((t, [o.name for o in window.scene.objects]))
+            return super().command(t, q, window, state)
+
+    probe = Windows()
+    fov = PathFieldOfView(0.25, memory=True)
+    q0 = am.optimize.planar_ik(np.ones(4), np.array([0.4, 1.2]), path.position(0.0))[0]
+    simulate(robot, path, probe, scene=scene, fov=fov, q0=q0, duration=10.0, progress=False)
+    seen, recalled = set(), set()
+    for t, names in probe.log:
+        world = {o.name: o for o in scene.at(t).objects}
+        in_view = {  # dense sampling overstates the distance by half its step (0.05 mm here)
+            name for name, o in world.items() if brute_visible(o, path, t, probe.horizon, 0.2501)
+        }
+        seen |= in_view
+        for name in names:
+            assert name in seen, (t, name)  # never something not seen before
+            if name not in in_view:
+                assert name != "falling", t  # a moving object is not remembered
+                recalled.add(name)
+    assert "hidden" not in seen and "ahead" in recalled

@@ -58,18 +58,22 @@ class PathFieldOfView:
     Args:
         radius: ρ in metres, >= 0.
         horizon: T in seconds; ``None`` (default): the camera window's horizon.
+        memory: keep the standing objects once seen (:class:`~avoidman.sim.memory.SceneMemory`);
+            default False: the window holds what is in view now, nothing else.
 
     Raises:
         InputError: a negative or non-finite radius or horizon.
     """
 
-    def __init__(self, radius: float, horizon: float | None = None) -> None:
+    def __init__(self, radius: float, horizon: float | None = None, memory: bool = False) -> None:
         self.radius = _radius(radius, "fov_radius")
         self.horizon = None if horizon is None else _radius(horizon, "fov horizon")
+        self.memory = bool(memory)
 
     def __repr__(self) -> str:
         horizon = "window" if self.horizon is None else f"{self.horizon:g} s"
-        return f"PathFieldOfView(radius={self.radius:g} m, horizon={horizon})"
+        memory = ", memory" if self.memory else ""
+        return f"PathFieldOfView(radius={self.radius:g} m, horizon={horizon}{memory})"
 
     def path_points(self, path, t: float, horizon: float) -> np.ndarray:
         """The vertices of Γ(t), shape (k, 3) (a planar path in z = 0)."""

@@ -22,6 +22,7 @@ from ..indices import avoidance_singular_values, measures_from_singular_values
 from ..optimize.ga import OneStepGA
 from .checks import check_run
 from .log import ARRAYS, CollisionEvent, SimulationLog, info_arrays
+from .memory import SceneMemory
 from .window import PreviewWindow
 
 #: The video rate the method was designed for.
@@ -146,7 +147,10 @@ def simulate(
     )
     index_kwargs = dict(index_kwargs or {})
     rows = robot.task_rows
-    first_window = window_factory(path, 0.0, controller.horizon, scene, fov=fov)
+    camera = {"fov": fov}
+    if getattr(fov, "memory", False):  # one memory for the run's windows
+        camera["memory"] = SceneMemory()
+    first_window = window_factory(path, 0.0, controller.horizon, scene, **camera)
     if q0 is None:
         q0 = initial_configuration(
             robot, path.position(0.0), first_window.scene, index_kwargs, seed
@@ -176,7 +180,7 @@ def simulate(
         t = k * dt
         tips, jacobians = robot.kinematics(q)
         window = (
-            first_window if k == 0 else window_factory(path, t, controller.horizon, scene, fov=fov)
+            first_window if k == 0 else window_factory(path, t, controller.horizon, scene, **camera)
         )
         world = scene.at(t) if scene is not None else None  # the truth, whatever the camera saw
         target = path.position(t)

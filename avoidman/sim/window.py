@@ -40,6 +40,8 @@ class PreviewWindow:
             ``velocity_at(t)``), or ``None``.
         fov: the field of view (:class:`~avoidman.sim.fov.PathFieldOfView`,
             :class:`~avoidman.sim.fov.SensorRegion`) or ``None`` to see everything.
+        memory: a :class:`~avoidman.sim.memory.SceneMemory` shared by the run's windows: the
+            standing objects seen before stay in ``scene`` after they leave the view.
 
     Raises:
         InputError: a negative or non-finite horizon, a bad ``fov``.
@@ -48,7 +50,7 @@ class PreviewWindow:
     #: Slack on the window's edges, for times computed as t + k·t̃ in floating point.
     EDGE = 1e-9
 
-    def __init__(self, path, t: float, horizon: float, scene=None, fov=None) -> None:
+    def __init__(self, path, t: float, horizon: float, scene=None, fov=None, memory=None) -> None:
         self._path = path
         self.t = check_number(t, "t", "seconds")
         self.horizon = check_nonnegative(horizon, "horizon", "seconds")
@@ -60,7 +62,11 @@ class PreviewWindow:
             return
         world = scene.at(self.t)
         twists = scene.velocity_at(self.t)
-        if self.fov is not None:
+        if self.fov is not None and memory is not None:
+            seen = self.fov.visible(world, path, self.t, self.horizon)
+            objects, twists = memory.update(world.objects, twists, seen)
+            world = Scene.from_trusted(objects, world.shells, world.points_per_link, world.planar)
+        elif self.fov is not None:
             seen = self.fov.visible(world, path, self.t, self.horizon)
             if not seen.all():
                 world = Scene.from_trusted(

@@ -341,7 +341,9 @@ def warned(params: dict) -> bool:
 class Dynamic(Family):
     """Recess worlds with moving obstacles and popping blocks under a camera (module docstring).
 
-    Options: ``fov_radius_cm`` and ``fov_horizon_s``, the camera (default 40 cm, 15 s), and the
+    Options: ``fov_radius_cm`` and ``fov_horizon_s``, the camera (default 40 cm, 15 s),
+    ``fov_memory`` (1: the camera keeps the standing objects it has seen,
+    :class:`~avoidman.sim.memory.SceneMemory`; default 0), and the
     recess family's ``start_generations`` and ``map_step_deg`` (the skip rules' resolution).
     """
 
@@ -349,6 +351,7 @@ class Dynamic(Family):
     OPTIONS: ClassVar[dict[str, float]] = {
         "fov_radius_cm": 40.0,
         "fov_horizon_s": 15.0,
+        "fov_memory": 0.0,
         **recess.Recess.OPTIONS,
     }
 
@@ -381,7 +384,11 @@ class Dynamic(Family):
         cells = blocks(params)
         objects = [Polygon(b * UNIT, name=n) for b, n in zip(cells, BLOCK_NAMES, strict=True)]
         objects += [o.moving_object() for o in obstacles]
-        fov = PathFieldOfView(self.options["fov_radius_cm"] * UNIT, self.options["fov_horizon_s"])
+        fov = PathFieldOfView(
+            self.options["fov_radius_cm"] * UNIT,
+            self.options["fov_horizon_s"],
+            memory=bool(self.options["fov_memory"]),
+        )
         instance = DynamicInstance(
             family=self.name,
             seed=seed,
