@@ -77,12 +77,7 @@ class PreviewQP(Controller):
     """
 
     name = "preview_qp"
-    hint_keys: ClassVar[dict[str, str]] = {
-        "multiple_horizon": "horizon",
-        "weights": "weights",
-        "kv": "kv",
-        "population": "population",
-    }
+    hint_keys: ClassVar[dict[str, str]] = MultiplePreview.hint_keys  # the preview's settings
 
     def __init__(
         self,

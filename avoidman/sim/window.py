@@ -62,20 +62,18 @@ class PreviewWindow:
             return
         world = scene.at(self.t)
         twists = scene.velocity_at(self.t)
-        if self.fov is not None and memory is not None:
+        if self.fov is not None:
             seen = self.fov.visible(world, path, self.t, self.horizon)
-            objects, twists = memory.update(world.objects, twists, seen)
-            world = Scene.from_trusted(objects, world.shells, world.points_per_link, world.planar)
-        elif self.fov is not None:
-            seen = self.fov.visible(world, path, self.t, self.horizon)
-            if not seen.all():
-                world = Scene.from_trusted(
-                    tuple(o for o, s in zip(world.objects, seen, strict=True) if s),
-                    world.shells,
-                    world.points_per_link,
-                    world.planar,
-                )
+            objects = world.objects
+            if memory is not None:  # in view, then the standing objects seen before
+                objects, twists = memory.update(objects, twists, seen)
+            elif not seen.all():
+                objects = tuple(o for o, s in zip(objects, seen, strict=True) if s)
                 twists = tuple(w for w, s in zip(twists, seen, strict=True) if s)
+            if objects is not world.objects:
+                world = Scene.from_trusted(
+                    objects, world.shells, world.points_per_link, world.planar
+                )
         self.scene = world
         self.velocities = twists
         self._still = all(w.is_zero for w in twists)
