@@ -7,6 +7,7 @@ from dense_sampling import assert_closest_points_are_consistent, assert_is_the_m
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from avoidman.engine import use_engine
 from avoidman.scenario import load_scenario
 from avoidman.scene import Polygon
 from avoidman.scene.segment_polygon import (
@@ -16,6 +17,14 @@ from avoidman.scene.segment_polygon import (
 )
 
 DENSE = 20001  # points of the brute-force sampling along every segment
+
+
+@pytest.fixture(autouse=True, params=["numpy", "numba"])
+def engine(request):
+    """Every test on both engines: the compiled kernel of segments that do not cross the
+    polygon (avoidman.engine.kernels.segment_polygon) and the numpy reference."""
+    with use_engine(request.param):
+        yield request.param
 
 
 def star_polygon(seed, k):
@@ -124,3 +133,23 @@ def test_touching_segment_has_zero_distance_and_the_edge_normal():
     r = polygon_segment_distance(square, a, b)
     np.testing.assert_array_equal(r.distance, [0.0, 0.0])
     np.testing.assert_allclose(r.normal, [[0.0, 1.0], [1.0, 0.0]], atol=1e-15)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), k=st.integers(3, 11))
+def test_both_engines_give_the_same_closest_points(seed, k):
+    polygon = star_polygon(seed, k)
+    a, b = random_segments(seed + 3, 40)
+    b[:4] = a[:4]  # points
+    a[4], b[4] = polygon.vertices[0], polygon.vertices[1]  # an edge itself
+    a[5], b[5] = polygon.vertices[0], 2.0 * polygon.vertices[0]  # from a vertex outwards
+    overhang_a, overhang_b = random_segments(seed + 4, 40, scale=3.0)
+    for shape, start, end in ((polygon, a, b), (OVERHANG, overhang_a, overhang_b)):
+        with use_engine("numpy"):
+            reference = polygon_segment_distance(shape, start, end)
+        with use_engine("numba"):
+            compiled = polygon_segment_distance(shape, start, end)
+        for field in ("distance", "fraction", "point", "object_point", "normal"):
+            np.testing.assert_allclose(
+                getattr(compiled, field), getattr(reference, field), rtol=0, atol=1e-12
+            )

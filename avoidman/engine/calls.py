@@ -14,6 +14,7 @@ from .kernels import newton as _newton
 from .kernels import planar_decode as _planar_decode
 from .kernels import planar_map as _planar_map
 from .kernels import potential as _potential
+from .kernels import segment_polygon as _segment_polygon
 from .pack import packed_chain, packed_scene, unit_ball_volumes
 from .workspace import Workspace
 
@@ -386,3 +387,19 @@ def planar_decode(genes, target, lengths, base, branch):
         jacobians,
     )
     return q, ok, tips, jacobians
+
+
+def polygon_separated(vertices, edges, length2, outward, start: np.ndarray, end: np.ndarray):
+    """Closest pairs of segments (S, 2) and a polygon's boundary, assuming no crossing, and
+    whether each segment meets the polygon: ``(distance, fraction, point, target, normal,
+    meet)`` (:func:`avoidman.engine.kernels.segment_polygon.separated_rows`)."""
+    a = np.ascontiguousarray(start, dtype=float)
+    b = np.ascontiguousarray(end, dtype=float)
+    count = a.shape[0]
+    distance, fraction = np.empty(count), np.empty(count)
+    point, target, normal = np.empty((count, 2)), np.empty((count, 2)), np.empty((count, 2))
+    meet = np.empty(count, dtype=np.bool_)
+    _segment_polygon.separated_rows(
+        vertices, edges, length2, outward, a, b, distance, fraction, point, target, normal, meet
+    )
+    return distance, fraction, point, target, normal, meet

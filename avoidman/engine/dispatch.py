@@ -56,3 +56,11 @@ def potential(scene, tips) -> np.ndarray:
         if values is not None:
             return values
     return scene.potential(tips)
+
+
+def polygon_separated(vertices, edges, length2, outward, start, end):
+    """The closest pairs of planar segments and a polygon they do not cross, with whether each
+    meets it (``avoidman.scene.segment_polygon``), on the compiled engine; ``None`` on numpy."""
+    if not compiled():
+        return None
+    return kernels().polygon_separated(vertices, edges, length2, outward, start, end)

@@ -34,7 +34,16 @@ import time
 from .select import _requested, hold_compiled, numba_available, use_engine
 
 #: Modules of :mod:`avoidman.engine.kernels` whose kernels :func:`signatures` reports.
-KERNEL_MODULES = ("chain", "first", "jacobi", "newton", "planar_decode", "planar_map", "potential")
+KERNEL_MODULES = (
+    "chain",
+    "first",
+    "jacobi",
+    "newton",
+    "planar_decode",
+    "planar_map",
+    "potential",
+    "segment_polygon",
+)
 
 #: Prefix of the child's output line that carries the signatures.
 MARKER = "avoidman-signatures="

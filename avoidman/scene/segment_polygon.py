@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from avoidman.engine.dispatch import polygon_separated
 from avoidman.scene.closest import ClosestPoints, scattered, unit_or
 from avoidman.scene.envelope import hyperplane_quadratics, point_quadratics, switch_points
 from avoidman.scene.polygon import Polygon, closed_segments_meet
@@ -128,7 +129,10 @@ def polygon_segment_distance(polygon: Polygon, start: np.ndarray, end: np.ndarra
     plane has no skew segments). A segment that meets it has its deepest point among its ends
     and the points where the nearest boundary feature (an edge line or a vertex) changes,
     :func:`~avoidman.scene.envelope.switch_points`; the true signed distance is evaluated at each
-    candidate. A segment that only touches the boundary has D = 0.
+    candidate. A segment that only touches the boundary has D = 0. On the compiled engine the
+    first case and the meeting test run in one kernel
+    (:mod:`avoidman.engine.kernels.segment_polygon`, the same candidates and arithmetic:
+    ``tests/test_scene_segment_polygon.py`` runs on both engines).
 
     Args:
         polygon: the object.
@@ -137,8 +141,13 @@ def polygon_segment_distance(polygon: Polygon, start: np.ndarray, end: np.ndarra
     Returns:
         :class:`ClosestPoints` with 2-D points and normals, ``object_index`` 0.
     """
-    result = _separated(polygon, start, end)
-    meet = polygon_segments_meet(polygon, start, end)
+    separated = polygon_separated(*_edges(polygon), start, end)  # compiled, or None
+    if separated is None:
+        result = _separated(polygon, start, end)
+        meet = polygon_segments_meet(polygon, start, end)
+    else:
+        *fields, meet = separated
+        result = ClosestPoints(*fields, np.zeros(len(start), np.intp))
     if not meet.any():
         return result
     deep = _deepest(polygon, start[meet], end[meet])
