@@ -81,6 +81,8 @@ seconds, radians). Schema (``*`` = required; every table rejects keys it does no
     horizon = 15.0                     s of path the field of view covers, > 0 (default:
                                        [controller] window when given, else each controller's own
                                        preview horizon)
+    memory = false                     keep the standing objects once seen (with fov_radius;
+                                       docs/theory.md §9)
 
 Consistency checks after the structure: the robot must exist and be redundant for a position
 task; the path must have m coordinates; every sampled path point must lie within the arm's
@@ -164,7 +166,7 @@ _MOTION_KEYS = {
     "waypoints": ("type", "times", "translations", "angles_deg", "rotations_deg"),
 }
 _MOTION_REQUIRED = {"constant": ("velocity",), "waypoints": ("times", "translations")}
-_CAMERA = ("fov_radius", "fov", "horizon")
+_CAMERA = ("fov_radius", "fov", "horizon", "memory")
 _OBJECT_REQUIRED = {
     "polygon": ("vertices",),
     "box": ("center", "size"),
@@ -731,14 +733,20 @@ class _Reader:
                     f'must be "all" (the camera sees every object), got {fov!r}; for a '
                     "restricted view set fov_radius instead",
                 )
-            if "horizon" in section:
-                raise self.error("camera.horizon", 'a horizon needs fov_radius, not fov = "all"')
+            for key in ("horizon", "memory"):
+                if key in section:
+                    raise self.error(f"camera.{key}", f'a {key} needs fov_radius, not fov = "all"')
             return None
         radius = self.number(section["fov_radius"], "camera.fov_radius", nonnegative=True)
         horizon = controller.get("window")
         if "horizon" in section:
             horizon = self.number(section["horizon"], "camera.horizon", positive=True)
-        return PathFieldOfView(float(self.length(radius)), horizon)
+        memory = section.get("memory", False)
+        if not isinstance(memory, bool):
+            raise self.error(
+                "camera.memory", f"must be true or false, got {_type_name(memory)}: {memory!r}"
+            )
+        return PathFieldOfView(float(self.length(radius)), horizon, memory=memory)
 
     def shape(self, value, key: str, index: int, robot: Robot):
         if not isinstance(value, dict):

@@ -1,11 +1,13 @@
 """Randomized dynamic study: the recess family with moving obstacles, popping blocks and a camera.
 
-    python scripts/dynamic_study.py [--n 100] [--seed 0] [--workers 2] [--scheduler ADDRESS]
-                                    [--controllers a,b,c] [--out DIR]
+    python scripts/dynamic_study.py [--n 280] [--seed 0] [--workers 2] [--scheduler ADDRESS]
+                                    [--controllers a,b,c] [--option fov_memory=1] [--out DIR]
     python scripts/dynamic_study.py --table DIR     # the tables of a sweep stopped part way
 
 The study is the bundled sweep spec ``dynamic_study`` (``avoidman sweep dynamic_study --out
-DIR`` runs it as it is) with this script's N, seed and controllers. The family is
+DIR`` runs it as it is) with this script's N (default the spec's 280 draws, of which about 4 in
+10 are kept), seed, controllers and family options (``--option NAME=VALUE``: ``fov_memory=1``
+gives the camera a memory of the standing objects it has seen). The family is
 :mod:`avoidman.studies.dynamic` (its docstring states every distribution and skip rule;
 docs/theory.md §9): instance i of seed s is static recess instance i of seed s with its object
 cut into five popping blocks, one or two moving obstacles aimed at the static optimum's links,

@@ -1,11 +1,12 @@
 """Randomized study of the controllers on N seeded random recess objects, through the sweep.
 
     python scripts/preview_study.py [--n 100] [--seed 0] [--workers 2] [--scheduler ADDRESS]
-                                    [--controllers a,b,c] [--out DIR]
+                                    [--controllers a,b,c] [--option NAME=VALUE] [--out DIR]
 
 Evidence that the outcome of ``planar_tracking.py`` does not depend on one hand-made object.
 The study is the bundled sweep spec ``static_study`` (``avoidman sweep static_study --out DIR``
-runs it as it is) with this script's N, seed and controllers: the instances are the static
+runs it as it is) with this script's N (default the spec's 100), seed, controllers and family
+options (``--option NAME=VALUE``, repeatable, over the spec's ``options``): the instances are the static
 recess family of :mod:`avoidman.studies.recess` (its docstring gives the draws, the skip rules
 and the seeds; instance i of seed s is drawn from ``numpy.random.default_rng([s, i])``, so an
 instance does not depend on N).
@@ -35,6 +36,8 @@ import dataclasses
 import sys
 
 from avoidman.control import controller_names
+from avoidman.errors import InputError
+from avoidman.studies import make_family
 from avoidman.sweep.report import report
 from avoidman.sweep.runner import run_sweep
 from avoidman.sweep.spec import ControllerSetting, load_spec
@@ -64,15 +67,30 @@ def controller_list(text: str) -> list[str]:
     return names
 
 
-def study_spec(n: int, seed: int, controllers, name: str = "static_study"):
-    """The bundled spec ``name`` with this N, seed and controllers."""
+def study_spec(n, seed: int, controllers, name: str = "static_study", options=None):
+    """The bundled spec ``name`` with this N (``None``: the spec's), seed and controllers, and
+    the family's ``options`` (a dict) set over the spec's."""
     spec = load_spec(name)
+    n = len(spec.indices) if n is None else n
+    settings = tuple({**s, **(options or {})} for s in spec.family_settings)
     return dataclasses.replace(
         spec,
         seeds=(seed,),
         indices=tuple(range(n)),
+        family_settings=settings,
         settings=tuple(ControllerSetting(name) for name in controllers),
     )
+
+
+def family_option(text: str) -> tuple[str, float]:
+    """``NAME=VALUE`` of ``--option``: a family option and its number."""
+    name, sep, value = text.partition("=")
+    try:
+        if not sep or not name:
+            raise ValueError
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=NUMBER, got {text!r}") from None
 
 
 def run_study(argv, description: str, spec_name: str, defaults, out_root: str):
@@ -80,7 +98,7 @@ def run_study(argv, description: str, spec_name: str, defaults, out_root: str):
     controllers (default ``defaults``) through the sweep and print its report: ``(result,
     controllers)``. Output in ``--out`` or ``out/<out_root>/seed<s>_n<N>_<digest>``."""
     parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--n", type=int, default=100, help="instances drawn (default 100)")
+    parser.add_argument("--n", type=int, default=None, help="instances drawn (default: the spec's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: one per core)"
@@ -92,14 +110,27 @@ def run_study(argv, description: str, spec_name: str, defaults, out_root: str):
         default=None,
         help="comma-separated registered controllers (default: " + ",".join(defaults) + ")",
     )
+    parser.add_argument(
+        "--option",
+        type=family_option,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a family option over the spec's (repeatable), e.g. fov_memory=1",
+    )
     parser.add_argument("--out", default=None, help="output directory (see the docstring)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    if args.n < 1 or args.seed < 0:
+    if (args.n is not None and args.n < 1) or args.seed < 0:
         parser.error("--n must be >= 1 and --seed >= 0")
     controllers = args.controllers or list(defaults)
-    spec = study_spec(args.n, args.seed, controllers, spec_name)
-    out = args.out or f"out/{out_root}/seed{args.seed}_n{args.n}_{spec.digest[:8]}"
+    spec = study_spec(args.n, args.seed, controllers, spec_name, dict(args.option))
+    try:
+        for options in spec.family_settings:
+            make_family(spec.family, **options)
+    except InputError as error:
+        parser.error(f"--option: {error}")
+    out = args.out or f"out/{out_root}/seed{args.seed}_n{len(spec.indices)}_{spec.digest[:8]}"
     result = run_sweep(
         spec, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
     )

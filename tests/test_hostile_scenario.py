@@ -447,6 +447,8 @@ CASES = [
     ("planar", {"camera": {"fov_radius": 20, "horizon": 0}}, "camera.horizon"),
     ("planar", {"camera": {"fov": "all", "horizon": 5}}, "camera.horizon"),
     ("planar", {"camera": {"fov_radius": 20, "lens": 1}}, "camera.lens"),
+    ("planar", {"camera": {"fov_radius": 20, "memory": "yes"}}, "camera.memory"),
+    ("planar", {"camera": {"fov": "all", "memory": True}}, "camera.memory"),
     ("planar", {"camera": {"fov_radius": 20}}, ACCEPT),
     ("planar", {"camera": {"fov": "all"}}, ACCEPT),
 ]

@@ -639,6 +639,10 @@ def test_a_file_with_moving_objects_and_a_camera_loads_in_si_units(tmp_path):
     all_seen.write_text(VALID + '\n[camera]\nfov = "all"\n', encoding="utf-8")
     assert load_scenario(all_seen).fov is None
     assert load_scenario(tmp_path / "moving.toml").scene.objects[0].t_off == 9.0
+    assert not scenario.fov.memory
+    remembering = tmp_path / "memory.toml"
+    remembering.write_text(text + "\n[camera]\nfov_radius = 30\nmemory = true\n", encoding="utf-8")
+    assert load_scenario(remembering).fov.memory
 
 
 def test_waypoint_motions_of_3d_objects_read_rotation_vectors_in_degrees(tmp_path):
