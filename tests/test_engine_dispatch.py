@@ -167,6 +167,18 @@ def test_engines_agree_on_a_chain_of_prismatic_and_unaligned_joints(mixed):
     assert_same_analysis(*both(am.analyze, mixed, q[0]))
 
 
+@pytest.mark.parametrize("name", ["pa10", "planar4"])
+def test_the_control_laws_ee_kinematics_agree_on_both_engines(name, mixed):
+    for arm in (robot(name), mixed):
+        for q in arm.random_configurations(20, seed=5):
+            (position, jacobian), (position_c, jacobian_c) = both(engine.ee_kinematics, arm, q)
+            expected = arm.ee_kinematics(q)
+            np.testing.assert_array_equal(position, expected[0])  # numpy: Pinocchio itself
+            np.testing.assert_allclose(position_c, expected[0], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(jacobian_c, expected[1], rtol=0, atol=1e-12)
+            assert jacobian_c.shape == (arm.m, arm.n)
+
+
 def assert_within_the_projector_noise(reference, compiled, label=""):
     """Batches below σ_min/σ_max(J_n) = 1e-7: both engines are exact to eps · σ_max/σ_min
     (the projector's condition), and a rank differs only where a semi-axis lies within that

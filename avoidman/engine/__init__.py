@@ -1,6 +1,6 @@
 """Engines: compiled (numba) kernels for the analysis and the GA's indices, numpy as reference."""
 
-from .dispatch import amsi_values, kinematics, potential
+from .dispatch import amsi_values, ee_kinematics, kinematics, potential
 from .select import (
     ENGINE_VARIABLE,
     ENGINES,
@@ -16,6 +16,7 @@ __all__ = [
     "active_engine",
     "amsi_values",
     "compiled",
+    "ee_kinematics",
     "kinematics",
     "numba_available",
     "potential",

@@ -33,6 +33,15 @@ def kinematics(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return tips.reshape(*batch, *tips.shape[1:]), jacobians.reshape(*batch, *jacobians.shape[1:])
 
 
+def ee_kinematics(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The EE position (3,) and J_n (m, n) of one validated configuration (the control law's
+    need): the compiled forward pass, or :meth:`avoidman.kinematics.Robot.ee_kinematics`."""
+    if not compiled():
+        return robot.ee_kinematics(q)
+    tips, jacobians = kernels().kinematics(robot, np.ascontiguousarray(q, dtype=float)[None])
+    return tips[0, -1], jacobians[0, -1]
+
+
 def amsi_values(jacobians, weights, length_unit: float, strict: bool, rtol: float):
     """¹E of trusted Jacobian stacks on the compiled engine, or ``None`` on the numpy engine."""
     if not compiled():

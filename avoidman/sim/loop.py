@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 from tqdm.auto import tqdm
 
+from .. import engine
 from .._validation import check_positive
 from ..control.base import Command, ControlContext, Controller, LoopState
 from ..control.law import resolve_task
@@ -178,7 +179,7 @@ def simulate(
     bar = tqdm(range(steps), desc=controller.name, unit="step", disable=not progress, leave=False)
     for k in bar:
         t = k * dt
-        tips, jacobians = robot.kinematics(q)
+        tips, jacobians = engine.kinematics(robot, q)
         window = (
             first_window if k == 0 else window_factory(path, t, controller.horizon, scene, **camera)
         )
@@ -187,7 +188,7 @@ def simulate(
         # one decomposition serves the log's σ and ¹E = Σ_{i<n} V_i (unit weights)
         sigma, rank = avoidance_singular_values(jacobians)
         energy = float(measures_from_singular_values(sigma[:-1], rank[:-1], length_unit).sum())
-        potential = float(world.potential(tips)) if world is not None else 0.0
+        potential = float(engine.potential(world, tips)) if world is not None else 0.0
         # exact distance of every link segment (docs/theory.md §10); a collision is D_i <= 0
         clearance = world.link_distances(tips).distance if world is not None else no_scene
         hits = world.collisions(tips) if clearance.min() <= 0.0 else []
@@ -281,7 +282,7 @@ def _law(robot, q, path, now, command: Command, kp, bounds):
     """The limited tracking law at (q, now) and the EE velocity ‖J_n q̇_null‖ its shape part
     adds (zero up to rounding; 0 for a controller's own joint velocity, which has no such part).
     """
-    ee_position, ee_jacobian = robot.ee_kinematics(q)
+    ee_position, ee_jacobian = engine.ee_kinematics(robot, q)
     error = path.position(now) - ee_position[robot.task_rows]
     task_velocity = path.velocity(now) + kp * error
     if command.joint_velocity is None:
