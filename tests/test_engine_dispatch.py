@@ -174,6 +174,7 @@ def test_the_control_laws_ee_kinematics_agree_on_both_engines(name, mixed):
             (position, jacobian), (position_c, jacobian_c) = both(engine.ee_kinematics, arm, q)
             expected = arm.ee_kinematics(q)
             np.testing.assert_array_equal(position, expected[0])  # numpy: Pinocchio itself
+            np.testing.assert_array_equal(jacobian, expected[1])
             np.testing.assert_allclose(position_c, expected[0], rtol=0, atol=1e-12)
             np.testing.assert_allclose(jacobian_c, expected[1], rtol=0, atol=1e-12)
             assert jacobian_c.shape == (arm.m, arm.n)
