@@ -418,6 +418,35 @@ def test_ga_generations_agree_on_both_engines(scenario_name):
     np.testing.assert_allclose(q_new, q_ref, atol=1e-9)
 
 
+@pytest.mark.parametrize("scenario_name", ["planar_steps", "pa10_corner"])
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"crossover": "uniform"},
+        {"crossover": "none"},
+        {"immigrants": 0, "elite": 1, "tournament": 2},
+    ],
+)
+def test_compiled_breeding_is_the_numpy_breeding_bit_for_bit(scenario_name, options, monkeypatch):
+    # the same random draws in the same order and the same arithmetic: identical populations
+    scenario = am.load_scenario(scenario_name)
+    target = scenario.path.position(5.0)
+
+    def populations():
+        with engine.use_engine("numba"):
+            ga = am.OneStepGA(scenario.robot, "amsi", population=16, seed=3, **options)
+            for _ in range(5):
+                ga.step(target)
+            return ga._slots[0].genes.copy(), ga._slots[0].warm.copy()
+
+    compiled = populations()
+    monkeypatch.setattr(am.OneStepGA, "_compiled_breeding", lambda self, *args: None)
+    reference = populations()
+    for new, old in zip(compiled, reference, strict=True):
+        np.testing.assert_array_equal(new, old)
+
+
 def test_newton_ik_converges_to_the_same_joints_on_both_engines():
     arm = robot("pa10")
     par = am.Parametrization(arm)

@@ -1,6 +1,6 @@
 """Engines: compiled (numba) kernels for the analysis and the GA's indices, numpy as reference."""
 
-from .dispatch import amsi_values, ee_kinematics, kinematics, potential
+from .dispatch import amsi_values, breed, ee_kinematics, kinematics, potential
 from .select import (
     ENGINE_VARIABLE,
     ENGINES,
@@ -15,6 +15,7 @@ __all__ = [
     "ENGINE_VARIABLE",
     "active_engine",
     "amsi_values",
+    "breed",
     "compiled",
     "ee_kinematics",
     "kinematics",

@@ -8,6 +8,7 @@ from functools import cache
 import numpy as np
 from numba import get_num_threads
 
+from .kernels import breed as _breed
 from .kernels import chain as _chain
 from .kernels import first as _first
 from .kernels import newton as _newton
@@ -403,3 +404,58 @@ def polygon_separated(vertices, edges, length2, outward, start: np.ndarray, end:
         vertices, edges, length2, outward, a, b, distance, fraction, point, target, normal, meet
     )
     return distance, fraction, point, target, normal, meet
+
+
+def breed(genes, q, fitness, elite, entrants, uniform, normal, parametrization, settings):
+    """The elite and children rows of the GA's next population and their warm starts
+    (:func:`avoidman.engine.kernels.breed.breed_rows`); ``settings``: (crossover name,
+    crossover rate, blend α, mutation rate, mutation scale, mutation spread)."""
+    name, rate, blend, mutation_rate, mutation_scale, spread = settings
+    rows = elite.size + normal.shape[0]
+    out_genes = np.empty((rows, genes.shape[1]))
+    out_warm = np.empty((rows, q.shape[1]))
+    _breed.breed_rows(
+        np.ascontiguousarray(genes, dtype=float),
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(fitness, dtype=float),
+        np.ascontiguousarray(elite, dtype=np.int64),
+        np.ascontiguousarray(entrants, dtype=np.int64),
+        uniform,
+        normal,
+        _genes_layout(parametrization)[0],
+        *_genes_layout(parametrization)[1:],
+        _CROSSOVER_CODES[name],
+        float(rate),
+        float(blend),
+        float(mutation_rate),
+        float(mutation_scale),
+        float(spread),
+        out_genes,
+        out_warm,
+    )
+    return out_genes, out_warm
+
+
+_CROSSOVER_CODES = {"blend": _breed.BLEND, "uniform": _breed.UNIFORM, "none": _breed.NO_CROSSOVER}
+
+_layouts: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _genes_layout(parametrization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(wraps, lower, upper) of the genes as contiguous arrays (once per parametrization)."""
+    layout = _layouts.get(parametrization)
+    if layout is None:
+        layout = (
+            np.ascontiguousarray(
+                np.broadcast_to(parametrization.gene_wraps, (parametrization.n_genes,)),
+                dtype=np.bool_,
+            ),
+            np.ascontiguousarray(
+                np.broadcast_to(parametrization.gene_lower, (parametrization.n_genes,)), dtype=float
+            ),
+            np.ascontiguousarray(
+                np.broadcast_to(parametrization.gene_upper, (parametrization.n_genes,)), dtype=float
+            ),
+        )
+        _layouts[parametrization] = layout
+    return layout

@@ -73,3 +73,13 @@ def polygon_separated(vertices, edges, length2, outward, start, end):
     if not compiled():
         return None
     return kernels().polygon_separated(vertices, edges, length2, outward, start, end)
+
+
+def breed(genes, q, fitness, elite, entrants, uniform, normal, parametrization, settings):
+    """The GA's elite and children rows from the generation's random draws, compiled; ``None``
+    on the numpy engine (``avoidman.optimize.ga.OneStepGA`` breeds in numpy there)."""
+    if not compiled():
+        return None
+    return kernels().breed(
+        genes, q, fitness, elite, entrants, uniform, normal, parametrization, settings
+    )

@@ -35,6 +35,7 @@ from .select import _requested, hold_compiled, numba_available, use_engine
 
 #: Modules of :mod:`avoidman.engine.kernels` whose kernels :func:`signatures` reports.
 KERNEL_MODULES = (
+    "breed",
     "chain",
     "first",
     "jacobi",

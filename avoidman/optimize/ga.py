@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import engine
 from .._validation import (
     as_float_array,
     check_choice,
@@ -496,6 +497,9 @@ class OneStepGA:
         elite = np.argsort(-fitness, kind="stable")[: self.elite]
         count = size - self.elite - self.immigrants
         entrants = rng.integers(0, size, size=(2 * count, self.tournament))
+        bred = self._compiled_breeding(rng, genes, q, fitness, elite, entrants, count)
+        if bred is not None:
+            return bred
         winners = entrants[np.arange(2 * count), np.argmax(fitness[entrants], axis=1)]
         first, second = winners[:count], winners[count:]
         # one draw for every uniform variate of the generation: crossing, blend/uniform
@@ -520,6 +524,32 @@ class OneStepGA:
             parts.append(par.random_genes(self.immigrants, rng))
             warm.append(np.full((self.immigrants, q.shape[1]), np.nan))
         return par.normalize_genes(np.concatenate(parts)), np.concatenate(warm)
+
+    def _compiled_breeding(self, rng, genes, q, fitness, elite, entrants, count):
+        """:meth:`_next_population` after its tournaments' draw on the compiled engine (the
+        same draws in the same order, the same arithmetic), or ``None`` on the numpy engine."""
+        if not engine.compiled():
+            return None
+        par = self.parametrization
+        width = genes.shape[1]
+        uniform = rng.random((count, 3 * width + 1))
+        normal = rng.standard_normal((count, width))
+        settings = (
+            self.crossover,
+            self.crossover_rate,
+            self.blend,
+            self.mutation_rate,
+            self.mutation_scale,
+            self.mutation_spread,
+        )
+        bred, warm = engine.breed(
+            genes, q, fitness, elite, entrants, uniform, normal, par, settings
+        )
+        if self.immigrants:
+            newcomers = par.normalize_genes(par.random_genes(self.immigrants, rng))
+            bred = np.concatenate([bred, newcomers])
+            warm = np.concatenate([warm, np.full((self.immigrants, q.shape[1]), np.nan)])
+        return bred, warm
 
 
 #: keyword arguments of the array forms of the indices (others go through the robot forms).
