@@ -40,6 +40,7 @@ KERNEL_MODULES = (
     "first",
     "jacobi",
     "newton",
+    "orientation",
     "planar_decode",
     "planar_map",
     "potential",

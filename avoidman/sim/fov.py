@@ -6,9 +6,9 @@ import numpy as np
 
 from .._validation import check_nonnegative
 from ..errors import InputError
+from ..scene import Polygon
+from ..scene.segment_distance import object_segment_distance
 
-#: Chords of the visible path shorter than this (m) are not bisected further: the remaining error.
-TOLERANCE = 1e-6
 #: Evenly spaced samples of the visible path (the path's own corners are added).
 SAMPLES = 16
 
@@ -48,12 +48,9 @@ class PathFieldOfView:
 
     An object O is visible at t when :math:`\min_{s \in \Gamma(t)} \operatorname{dist}(s, O)
     \le \rho`. Γ(t) is the polyline through r_d at ``SAMPLES`` evenly spaced times of the window
-    and at the path's own corner times in it (``corner_times``, exact for polylines). On a chord
-    [a, b] of length L, :math:`f(s) = \max(d_O(s), 0)` is 1-Lipschitz, so
-    :math:`\min_{[a, b]} f \ge (f(a) + f(b) - L)/2`: a chord whose bound exceeds ρ holds no
-    visible point; the others are bisected (their midpoints evaluated) until one point is within
-    ρ or every undecided chord is shorter than ``TOLERANCE`` (then the object is taken as unseen:
-    its distance exceeds ρ − ``TOLERANCE`` / 2).
+    and at the path's own corner times in it (``corner_times``, exact for polylines), and the
+    minimum is the exact distance of its chords to the object (the segment distances of
+    docs/theory.md §10).
 
     Args:
         radius: ρ in metres, >= 0.
@@ -111,27 +108,13 @@ class PathFieldOfView:
 
 
 def _within(obj, points: np.ndarray, radius: float) -> bool:
-    """Whether dist(Γ, O) <= radius for the polyline Γ through ``points`` (class docstring)."""
-    f = _object_distance(obj, points)
-    if f.min() <= radius:
-        return True
+    """Whether dist(Γ, O) <= radius for the polyline Γ through ``points`` (class docstring):
+    the exact distance of each chord to the object (docs/theory.md §10)."""
     if len(points) < 2:
-        return False
-    a, b, fa, fb = points[:-1], points[1:], f[:-1], f[1:]
-    while True:
-        length = np.linalg.norm(b - a, axis=1)
-        keep = (fa + fb - length) / 2.0 <= radius
-        if not keep.any():
-            return False
-        a, b, fa, fb, length = a[keep], b[keep], fa[keep], fb[keep], length[keep]
-        if length.max() < TOLERANCE:
-            return False
-        mid = (a + b) / 2.0
-        fm = _object_distance(obj, mid)
-        if fm.min() <= radius:
-            return True
-        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
-        fa, fb = np.concatenate([fa, fm]), np.concatenate([fm, fb])
+        return bool(_object_distance(obj, points).min() <= radius)
+    dim = 2 if isinstance(obj, Polygon) else 3
+    chords = object_segment_distance(obj, points[:-1, :dim], points[1:, :dim])
+    return bool(chords.distance.min() <= radius)
 
 
 class SensorRegion:

@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from .chain import CHUNK
+from .orientation import segments_meet
 
 #: Object kinds of a packed scene.
 POLYGON, BOX, SPHERE = 0, 1, 2
@@ -125,36 +126,12 @@ def potential_one(
 
 
 @njit(cache=True, nogil=True)
-def _orient(ax, ay, bx, by, cx, cy):  # pragma: no cover
-    """Sign of the turn a → b → c (the orientation test of ``closed_segments_meet``)."""
-    value = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    return (value > 0.0) - (value < 0.0)
-
-
-@njit(cache=True, nogil=True)
-def _within(ax, ay, bx, by, cx, cy):  # pragma: no cover
-    """c lies in the bounding box of [a, b]."""
-    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
-
-
-@njit(cache=True, nogil=True)
 def _meets_polygon_edges(px, py, qx, qy, edges):  # pragma: no cover
     """Whether the closed segment [p, q] meets an edge of the polygon (touching and collinear
     overlap count), by the orientation test of :func:`avoidman.scene.polygon.closed_segments_meet`."""
     for k in range(edges.shape[0]):
         rx, ry = edges[k, 0], edges[k, 1]
-        sx, sy = rx + edges[k, 2], ry + edges[k, 3]
-        o1, o2 = _orient(px, py, qx, qy, rx, ry), _orient(px, py, qx, qy, sx, sy)
-        o3, o4 = _orient(rx, ry, sx, sy, px, py), _orient(rx, ry, sx, sy, qx, qy)
-        if o1 * o2 < 0 and o3 * o4 < 0:
-            return True
-        if o1 == 0 and _within(px, py, qx, qy, rx, ry):
-            return True
-        if o2 == 0 and _within(px, py, qx, qy, sx, sy):
-            return True
-        if o3 == 0 and _within(rx, ry, sx, sy, px, py):
-            return True
-        if o4 == 0 and _within(rx, ry, sx, sy, qx, qy):
+        if segments_meet(px, py, qx, qy, rx, ry, rx + edges[k, 2], ry + edges[k, 3]):
             return True
     return False
 

@@ -7,36 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True, nogil=True, inline="always")
-def _orient(ax, ay, bx, by, cx, cy):  # pragma: no cover
-    """The sign of the cross product (b − a) × (c − a): −1, 0 or 1."""
-    cross = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    return (cross > 0.0) - (cross < 0.0)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _within(ax, ay, bx, by, cx, cy):  # pragma: no cover
-    """c lies in the bounding box of [a, b]."""
-    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
-
-
-@njit(cache=True, nogil=True)
-def _segments_meet(px, py, qx, qy, rx, ry, sx, sy):  # pragma: no cover
-    """Whether the closed segments [p, q] and [r, s] meet (the orientation test, touching and
-    collinear overlap included): ``avoidman.scene.polygon.closed_segments_meet``."""
-    o1 = _orient(px, py, qx, qy, rx, ry)
-    o2 = _orient(px, py, qx, qy, sx, sy)
-    o3 = _orient(rx, ry, sx, sy, px, py)
-    o4 = _orient(rx, ry, sx, sy, qx, qy)
-    if o1 * o2 < 0 and o3 * o4 < 0:
-        return True
-    return (
-        (o1 == 0 and _within(px, py, qx, qy, rx, ry))
-        or (o2 == 0 and _within(px, py, qx, qy, sx, sy))
-        or (o3 == 0 and _within(rx, ry, sx, sy, px, py))
-        or (o4 == 0 and _within(rx, ry, sx, sy, qx, qy))
-    )
+from .orientation import segments_meet
 
 
 @njit(cache=True, nogil=True)
@@ -111,7 +82,7 @@ def separated_rows(
             elif wy <= ay < vy and left < 0.0:
                 winding -= 1
             if not crossing:
-                crossing = _segments_meet(ax, ay, bx, by, vx, vy, wx, wy)
+                crossing = segments_meet(ax, ay, bx, by, vx, vy, wx, wy)
         dist = math.sqrt(best)
         distance[s] = dist
         fraction[s] = frac
