@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
+from functools import cache
 from math import gamma, pi
 
 import numpy as np
@@ -101,23 +102,19 @@ def _packed_object(obj) -> tuple[int, np.ndarray, np.ndarray] | None:
     if obj in _objects:
         return _objects[obj]
     from ..scene import Box, Polygon, Sphere
+    from ..scene.polygon import next_vertices
 
     packed = None
     if isinstance(obj, Polygon):
-        v = np.asarray(obj.vertices, dtype=float)
-        e = np.roll(v, -1, axis=0) - v
+        v = obj.vertices
+        following = next_vertices(v)
+        edges = np.empty((len(v), 7))
+        edges[:, 0:2] = v
+        e = edges[:, 2:4]
+        np.subtract(following, v, out=e)
         inverse = 1.0 / np.einsum("ij,ij->i", e, e)
-        edges = np.column_stack(
-            [
-                v[:, 0],
-                v[:, 1],
-                e[:, 0],
-                e[:, 1],
-                e[:, 0] * inverse,
-                e[:, 1] * inverse,
-                np.roll(v[:, 1], -1),
-            ]
-        )
+        np.multiply(e, inverse[:, None], out=edges[:, 4:6])
+        edges[:, 6] = following[:, 1]
         (lo_x, lo_y), (hi_x, hi_y) = obj.bounds
         bounds = np.array([[lo_x, lo_y, -np.inf], [hi_x, hi_y, np.inf]])
         packed = (POLYGON, bounds, edges.reshape(-1))
@@ -129,6 +126,28 @@ def _packed_object(obj) -> tuple[int, np.ndarray, np.ndarray] | None:
         packed = (SPHERE, np.asarray(obj.bounds, dtype=float), data)
     _objects[obj] = packed  # a mesh: coal's distances and winding numbers stay in numpy
     return packed
+
+
+@cache
+def _fractions(count: int) -> np.ndarray:
+    """The sample fractions j / (N − 1) of N points per link (read-only, shared)."""
+    t = np.linspace(0.0, 1.0, count)
+    t.setflags(write=False)
+    return t
+
+
+_shells: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _shell_arrays(shells) -> tuple[np.ndarray, np.ndarray]:
+    """The shells' boundaries and their value table (the last entry 0, beyond the shells), once
+    per shells object (every predicted scene of a moving world shares its world's)."""
+    arrays = _shells.get(shells)
+    if arrays is None:
+        boundaries = np.array(shells.boundaries, dtype=float)
+        table = np.append(np.asarray(shells.values, dtype=float), 0.0)
+        arrays = _shells[shells] = (boundaries, table)
+    return arrays
 
 
 def packed_scene(scene) -> PackedScene | None:
@@ -149,9 +168,9 @@ def packed_scene(scene) -> PackedScene | None:
             bounds=np.ascontiguousarray([b for _, b, _ in parts], dtype=float).reshape(-1, 2, 3),
             starts=np.concatenate([[0], np.cumsum([d.size for _, _, d in parts])]).astype(np.int64),
             data=np.concatenate([d for _, _, d in parts]).astype(float),
-            t=np.linspace(0.0, 1.0, scene.points_per_link),
-            boundaries=np.array(shells.boundaries, dtype=float),
-            table=np.append(np.asarray(shells.values, dtype=float), 0.0),
+            t=_fractions(scene.points_per_link),
+            boundaries=_shell_arrays(shells)[0],
+            table=_shell_arrays(shells)[1],
             margin=reach * (1.0 + 1e-9) + 1e-12,
         )
     _scenes[scene] = packed

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from avoidman._validation import check_extent, finite_array
@@ -85,26 +87,34 @@ class Polygon:
         self._setup(v, name, float(area))
 
     def _setup(self, v: np.ndarray, name: str, area: float) -> None:
-        """Store trusted counter-clockwise vertices and the per-edge constants."""
+        """Store trusted counter-clockwise vertices (the per-edge constants follow on first use:
+        a moving object's predicted copies are often only packed for the compiled engine)."""
         v.setflags(write=False)
         self._vertices = v
         self._name = name
         self._area = area
         self._bounds = np.stack([v.min(axis=0), v.max(axis=0)])
         self._bounds.setflags(write=False)
-        e = np.roll(v, -1, axis=0) - v
-        # Per-edge scalars as Python floats: the inner loop runs over edges, vectorized over points.
+
+    @cached_property
+    def _edge_lists(self) -> tuple[list[float], ...]:
+        """Per-edge scalars a_x, a_y, b_y, e_x, e_y, e_x/‖e‖², e_y/‖e‖² as Python floats: the
+        inner loop runs over edges, vectorized over points."""
+        v = self._vertices
+        following = next_vertices(v)
+        e = following - v
         inv_len2 = 1.0 / np.einsum("ij,ij->i", e, e)
-        self._ax = v[:, 0].tolist()
-        self._ay = v[:, 1].tolist()
-        self._by = np.roll(v[:, 1], -1).tolist()
-        self._ex = e[:, 0].tolist()
-        self._ey = e[:, 1].tolist()
-        self._fx = (e[:, 0] * inv_len2).tolist()
-        self._fy = (e[:, 1] * inv_len2).tolist()
-        # the same per-edge scalars as arrays, for few points (all edges in one numpy pass)
-        rows = (self._ax, self._ay, self._by, self._ex, self._ey, self._fx, self._fy)
-        self._edge_rows = tuple(np.array(c) for c in rows)
+        columns = (v[:, 0], v[:, 1], following[:, 1], e[:, 0], e[:, 1])
+        return (
+            *(c.tolist() for c in columns),
+            (e[:, 0] * inv_len2).tolist(),
+            (e[:, 1] * inv_len2).tolist(),
+        )
+
+    @cached_property
+    def _edge_rows(self) -> tuple[np.ndarray, ...]:
+        """The same per-edge scalars as arrays, for few points (all edges in one numpy pass)."""
+        return tuple(np.array(c) for c in self._edge_lists)
 
     def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> Polygon:
         """The polygon under the rigid map x -> R x + b (R about z, trusted): no re-validation,
@@ -185,7 +195,7 @@ class Polygon:
     def _squared_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Squared distance of points (x, y) to the boundary: min over edges, clamped projection."""
         n = len(x)
-        if n * len(self._ax) <= _FEW:  # every (point, edge) pair at once, the same arithmetic
+        if n * len(self._vertices) <= _FEW:  # every (point, edge) pair at once, the same arithmetic
             ax, ay, _, ex, ey, fx, fy = self._edge_rows
             dx, dy = x[:, None] - ax, y[:, None] - ay
             t = dx * fx
@@ -207,8 +217,9 @@ class Polygon:
                 dx, dy, t, u = dx[:m], dy[:m], t[:m], u[:m]
             best = out[s : s + m]
             best.fill(np.inf)
+            edge_x, edge_y, _, vec_x, vec_y, scaled_x, scaled_y = self._edge_lists
             for ax, ay, ex, ey, fx, fy in zip(
-                self._ax, self._ay, self._ex, self._ey, self._fx, self._fy, strict=True
+                edge_x, edge_y, vec_x, vec_y, scaled_x, scaled_y, strict=True
             ):
                 np.subtract(xs, ax, out=dx)
                 np.subtract(ys, ay, out=dy)
@@ -228,7 +239,7 @@ class Polygon:
 
     def _winding(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Winding number of the boundary around points (x, y) (Sunday's edge-crossing rule)."""
-        if len(x) * len(self._ax) <= _FEW:  # every (point, edge) pair at once
+        if len(x) * len(self._vertices) <= _FEW:  # every (point, edge) pair at once
             ax, ay, by, ex, ey, _, _ = self._edge_rows
             ys, xs = y[:, None], x[:, None]
             left = ex * (ys - ay) - ey * (xs - ax)
@@ -238,9 +249,7 @@ class Polygon:
         w = np.zeros(len(x), dtype=np.int64)
         for s in range(0, len(x), _BLOCK):
             xs, ys, ws = x[s : s + _BLOCK], y[s : s + _BLOCK], w[s : s + _BLOCK]
-            for ax, ay, by, ex, ey in zip(
-                self._ax, self._ay, self._by, self._ex, self._ey, strict=True
-            ):
+            for ax, ay, by, ex, ey in zip(*self._edge_lists[:5], strict=True):
                 # cross(e, x - a) > 0: the point is left of the edge a -> b.
                 left = ex * (ys - ay) - ey * (xs - ax)
                 if ay <= by:  # only an upward crossing is possible
@@ -285,6 +294,11 @@ def _first_self_intersection(v: np.ndarray) -> tuple[int, int] | None:
     if not pairs:
         return None
     return min((min(p), max(p)) for p in pairs)
+
+
+def next_vertices(v: np.ndarray) -> np.ndarray:
+    """Vertex j + 1 (cyclically) at row j: ``np.roll(v, -1, axis=0)``, without its overhead."""
+    return np.concatenate([v[1:], v[:1]])
 
 
 def closed_segments_meet(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:

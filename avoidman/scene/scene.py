@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -61,6 +62,14 @@ def still_twist(obj) -> Twist:
     """The zero twist of an object, about its reference point (docs/theory.md §9)."""
     zero = np.zeros(3)
     return Twist(zero, zero, reference_point(obj))
+
+
+@cache
+def _link_fractions(points_per_link: int) -> np.ndarray:
+    """(N, 1) the sample fractions j / (N − 1) along a link (read-only, shared by scenes)."""
+    t = np.linspace(0.0, 1.0, points_per_link)[:, None]
+    t.setflags(write=False)
+    return t
 
 
 class SceneSettings:
@@ -159,7 +168,7 @@ class Scene(SceneSettings):
         self._objects = objs
         self._shells = shells
         self._points_per_link = points_per_link
-        self._t = np.linspace(0.0, 1.0, points_per_link)[:, None]
+        self._t = _link_fractions(points_per_link)
         self._planar = planar
 
     @classmethod

@@ -7,7 +7,7 @@ import numpy as np
 from avoidman.engine.dispatch import polygon_separated
 from avoidman.scene.closest import ClosestPoints, scattered, unit_or
 from avoidman.scene.envelope import hyperplane_quadratics, point_quadratics, switch_points
-from avoidman.scene.polygon import Polygon, closed_segments_meet
+from avoidman.scene.polygon import Polygon, closed_segments_meet, next_vertices
 
 
 def _edges(polygon: Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -15,7 +15,7 @@ def _edges(polygon: Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nda
     cached = polygon.__dict__.get("_segment_edges")
     if cached is None:
         v = polygon.vertices
-        edge = np.roll(v, -1, axis=0) - v
+        edge = next_vertices(v) - v
         length2 = np.einsum("kd,kd->k", edge, edge)
         outward = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.sqrt(length2)[:, None]
         cached = (v, edge, length2, outward)
