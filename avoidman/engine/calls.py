@@ -422,8 +422,7 @@ def breed(genes, q, fitness, elite, entrants, uniform, normal, parametrization, 
         np.ascontiguousarray(entrants, dtype=np.int64),
         uniform,
         normal,
-        _genes_layout(parametrization)[0],
-        *_genes_layout(parametrization)[1:],
+        *_genes_layout(parametrization),
         _CROSSOVER_CODES[name],
         float(rate),
         float(blend),
@@ -445,17 +444,9 @@ def _genes_layout(parametrization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(wraps, lower, upper) of the genes as contiguous arrays (once per parametrization)."""
     layout = _layouts.get(parametrization)
     if layout is None:
-        layout = (
-            np.ascontiguousarray(
-                np.broadcast_to(parametrization.gene_wraps, (parametrization.n_genes,)),
-                dtype=np.bool_,
-            ),
-            np.ascontiguousarray(
-                np.broadcast_to(parametrization.gene_lower, (parametrization.n_genes,)), dtype=float
-            ),
-            np.ascontiguousarray(
-                np.broadcast_to(parametrization.gene_upper, (parametrization.n_genes,)), dtype=float
-            ),
+        layout = _layouts[parametrization] = (
+            np.ascontiguousarray(parametrization.gene_wraps, dtype=np.bool_),
+            np.ascontiguousarray(parametrization.gene_lower, dtype=float),
+            np.ascontiguousarray(parametrization.gene_upper, dtype=float),
         )
-        _layouts[parametrization] = layout
     return layout

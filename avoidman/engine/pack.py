@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
-from functools import cache
 from math import gamma, pi
 
 import numpy as np
@@ -128,14 +127,6 @@ def _packed_object(obj) -> tuple[int, np.ndarray, np.ndarray] | None:
     return packed
 
 
-@cache
-def _fractions(count: int) -> np.ndarray:
-    """The sample fractions j / (N − 1) of N points per link (read-only, shared)."""
-    t = np.linspace(0.0, 1.0, count)
-    t.setflags(write=False)
-    return t
-
-
 _shells: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -161,16 +152,19 @@ def packed_scene(scene) -> PackedScene | None:
     parts = [_packed_object(obj) for obj in scene.objects]
     packed = None
     if all(part is not None for part in parts):
+        from ..scene.scene import link_fractions
+
         shells = scene.shells
         reach = shells.outer_radius
+        boundaries, table = _shell_arrays(shells)
         packed = PackedScene(
             kinds=np.array([kind for kind, _, _ in parts], dtype=np.int64),
             bounds=np.ascontiguousarray([b for _, b, _ in parts], dtype=float).reshape(-1, 2, 3),
             starts=np.concatenate([[0], np.cumsum([d.size for _, _, d in parts])]).astype(np.int64),
             data=np.concatenate([d for _, _, d in parts]).astype(float),
-            t=_fractions(scene.points_per_link),
-            boundaries=_shell_arrays(shells)[0],
-            table=_shell_arrays(shells)[1],
+            t=link_fractions(scene.points_per_link),
+            boundaries=boundaries,
+            table=table,
             margin=reach * (1.0 + 1e-9) + 1e-12,
         )
     _scenes[scene] = packed

@@ -497,14 +497,28 @@ class OneStepGA:
         elite = np.argsort(-fitness, kind="stable")[: self.elite]
         count = size - self.elite - self.immigrants
         entrants = rng.integers(0, size, size=(2 * count, self.tournament))
-        bred = self._compiled_breeding(rng, genes, q, fitness, elite, entrants, count)
-        if bred is not None:
-            return bred
+        # one draw for every uniform variate of the generation: crossing, blend/uniform
+        # choice, mutation flag, log10 of the mutation scale; then the mutations' normals
+        uniform = rng.random((count, 3 * width + 1))
+        normal = rng.standard_normal((count, width))
+        draws = (elite, entrants, uniform, normal)
+        bred = self._compiled_breeding(genes, q, fitness, *draws)
+        if bred is None:
+            bred = self._numpy_breeding(genes, q, fitness, *draws)
+        new, warm = bred
+        if self.immigrants:
+            newcomers = par.normalize_genes(par.random_genes(self.immigrants, rng))
+            new = np.concatenate([new, newcomers])
+            warm = np.concatenate([warm, np.full((self.immigrants, q.shape[1]), np.nan)])
+        return new, warm
+
+    def _numpy_breeding(self, genes, q, fitness, elite, entrants, uniform, normal):
+        """The elite and the children of the next population (normalized) and their warm starts,
+        from the generation's random draws (:meth:`_next_population`)."""
+        par = self.parametrization
+        count, width = normal.shape
         winners = entrants[np.arange(2 * count), np.argmax(fitness[entrants], axis=1)]
         first, second = winners[:count], winners[count:]
-        # one draw for every uniform variate of the generation: crossing, blend/uniform
-        # choice, mutation flag, log10 of the mutation scale
-        uniform = rng.random((count, 3 * width + 1))
         crossing = uniform[:, :1] < self.crossover_rate
         children = genes[first]
         if self.crossover == "blend":
@@ -517,23 +531,15 @@ class OneStepGA:
             children = np.where(take, genes[second], children)
         mutate = uniform[:, width + 1 : 2 * width + 1] < self.mutation_rate
         scale = self.mutation_scale * self.mutation_spread ** (-uniform[:, 2 * width + 1 :])
-        children = children + mutate * scale * rng.standard_normal((count, width))
-        parts = [genes[elite], children]
-        warm = [q[elite], q[first]]
-        if self.immigrants:
-            parts.append(par.random_genes(self.immigrants, rng))
-            warm.append(np.full((self.immigrants, q.shape[1]), np.nan))
-        return par.normalize_genes(np.concatenate(parts)), np.concatenate(warm)
+        children = children + mutate * scale * normal
+        new = par.normalize_genes(np.concatenate([genes[elite], children]))
+        return new, np.concatenate([q[elite], q[first]])
 
-    def _compiled_breeding(self, rng, genes, q, fitness, elite, entrants, count):
-        """:meth:`_next_population` after its tournaments' draw on the compiled engine (the
-        same draws in the same order, the same arithmetic), or ``None`` on the numpy engine."""
+    def _compiled_breeding(self, genes, q, fitness, elite, entrants, uniform, normal):
+        """:meth:`_numpy_breeding` on the compiled engine (the same arithmetic), or ``None`` on
+        the numpy engine."""
         if not engine.compiled():
             return None
-        par = self.parametrization
-        width = genes.shape[1]
-        uniform = rng.random((count, 3 * width + 1))
-        normal = rng.standard_normal((count, width))
         settings = (
             self.crossover,
             self.crossover_rate,
@@ -542,14 +548,9 @@ class OneStepGA:
             self.mutation_scale,
             self.mutation_spread,
         )
-        bred, warm = engine.breed(
-            genes, q, fitness, elite, entrants, uniform, normal, par, settings
+        return engine.breed(
+            genes, q, fitness, elite, entrants, uniform, normal, self.parametrization, settings
         )
-        if self.immigrants:
-            newcomers = par.normalize_genes(par.random_genes(self.immigrants, rng))
-            bred = np.concatenate([bred, newcomers])
-            warm = np.concatenate([warm, np.full((self.immigrants, q.shape[1]), np.nan)])
-        return bred, warm
 
 
 #: keyword arguments of the array forms of the indices (others go through the robot forms).

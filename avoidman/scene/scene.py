@@ -65,9 +65,10 @@ def still_twist(obj) -> Twist:
 
 
 @cache
-def _link_fractions(points_per_link: int) -> np.ndarray:
-    """(N, 1) the sample fractions j / (N − 1) along a link (read-only, shared by scenes)."""
-    t = np.linspace(0.0, 1.0, points_per_link)[:, None]
+def link_fractions(points_per_link: int) -> np.ndarray:
+    """(N,) the sample fractions j / (N − 1) along a link (read-only, shared by every scene and
+    by the compiled engine's packed scenes)."""
+    t = np.linspace(0.0, 1.0, points_per_link)
     t.setflags(write=False)
     return t
 
@@ -168,7 +169,7 @@ class Scene(SceneSettings):
         self._objects = objs
         self._shells = shells
         self._points_per_link = points_per_link
-        self._t = _link_fractions(points_per_link)
+        self._t = link_fractions(points_per_link)[:, None]
         self._planar = planar
 
     @classmethod

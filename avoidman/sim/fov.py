@@ -6,7 +6,6 @@ import numpy as np
 
 from .._validation import check_nonnegative
 from ..errors import InputError
-from ..scene import Polygon
 from ..scene.segment_distance import object_segment_distance
 
 #: Evenly spaced samples of the visible path (the path's own corners are added).
@@ -112,8 +111,7 @@ def _within(obj, points: np.ndarray, radius: float) -> bool:
     the exact distance of each chord to the object (docs/theory.md §10)."""
     if len(points) < 2:
         return bool(_object_distance(obj, points).min() <= radius)
-    dim = 2 if isinstance(obj, Polygon) else 3
-    chords = object_segment_distance(obj, points[:-1, :dim], points[1:, :dim])
+    chords = object_segment_distance(obj, points[:-1], points[1:])
     return bool(chords.distance.min() <= radius)
 
 
