@@ -23,7 +23,9 @@ median smallest non-EE clearance, mean period; paired McNemar of every controlle
 multiple preview and the best baseline) and ``dynamic.md`` / ``dynamic.json``: per controller
 the successes, what the first collision hit (a moving obstacle or a block), the run's
 smallest clearance (any link, the true world) averaged over the runs and the smallest of all,
-the mean S of the successful runs; paired exact McNemar tests of multiple against single and
+the mean S of the successful runs, and how many first hits were on a mover the camera had not
+seen by then (a blind hit: no controller that reacts to what it sees could have avoided it,
+only one whose shape happened to be elsewhere); paired exact McNemar tests of multiple against single and
 planning and of the controller with the most successes against each other; the successes
 split by whether the camera saw every obstacle before it met its link. Figures:
 ``success.png`` (success rates with their Wilson intervals) and ``clearance.png`` (per-run
@@ -63,9 +65,18 @@ def default_controllers() -> list[str]:
     return sorted(names, key=lambda n: ORDER.index(n) if n in ORDER else len(ORDER))
 
 
-def moving_rows(runs: list[dict], controllers) -> list[dict]:
-    """Per controller: successes (Wilson), runs that hit a mover, the run's smallest clearance
-    (any link, the true world) averaged over runs and the smallest of all."""
+def blind_hit(run: dict, params: dict) -> bool:
+    """Whether the run's first collision hit a mover the camera had not seen by then."""
+    hit = run["first_collision_object"] or ""
+    return hit.startswith("mover") and not dynamic.seen_before(
+        params[run["index"]], hit, run["first_collision_time_s"]
+    )
+
+
+def moving_rows(runs: list[dict], controllers, params: dict) -> list[dict]:
+    """Per controller: successes (Wilson), runs that hit a mover (and of those, a mover the
+    camera had not seen by then), the run's smallest clearance (any link, the true world)
+    averaged over runs and the smallest of all."""
     rows = []
     for name in controllers:
         mine = [r for r in runs if r["controller"] == name]
@@ -81,6 +92,7 @@ def moving_rows(runs: list[dict], controllers) -> list[dict]:
                 "hit_mover": sum(
                     (r["first_collision_object"] or "").startswith("mover") for r in mine
                 ),
+                "hit_unseen_mover": sum(blind_hit(r, params) for r in mine),
                 "hit_block": sum(r["first_collision_object"] in dynamic.BLOCK_NAMES for r in mine),
                 "mean_min_clearance_m": float(np.mean(clearance)),
                 "min_clearance_m": float(np.min(clearance)),
@@ -131,7 +143,7 @@ def split_by_warning(runs: list[dict], params: dict, controllers) -> dict:
 
 def markdown(moving, pairs, split) -> str:
     lines = [
-        "| controller | success (95 % Wilson) | first hit: a mover / a block | "
+        "| controller | success (95 % Wilson) | first hit: a mover (unseen by then) / a block | "
         "smallest clearance of a run: mean / min (cm) | mean S of the successes |",
         "|---|---|---|---|---|",
     ]
@@ -139,7 +151,8 @@ def markdown(moving, pairs, split) -> str:
         lo, hi = r["success_ci95"]
         lines.append(
             f"| {r['controller']} | {r['successes']} / {r['instances']} "
-            f"({100 * lo:.0f}–{100 * hi:.0f} %) | {r['hit_mover']} / {r['hit_block']} | "
+            f"({100 * lo:.0f}–{100 * hi:.0f} %) | {r['hit_mover']} ({r['hit_unseen_mover']}) / "
+            f"{r['hit_block']} | "
             f"{100 * r['mean_min_clearance_m']:.1f} / {100 * r['min_clearance_m']:.1f} | "
             + ("-" if r["mean_S_successful_runs"] is None else f"{r['mean_S_successful_runs']:.0f}")
             + " |"
@@ -207,7 +220,7 @@ def tables(out: Path, instances: list[dict], runs: list[dict], controllers) -> i
     summary = {"skip_reasons": reasons}
     if runs:
         rows = compare.table(runs, controllers)
-        moving = moving_rows(runs, controllers)
+        moving = moving_rows(runs, controllers, params)
         pairs = best_against_each(runs, rows, [])
         split = split_by_warning(runs, params, controllers)
         text = markdown(moving, pairs, split)

@@ -180,16 +180,17 @@ def planar_approach():
     return q0, path, Scene(Polygon(square))
 
 
-def test_the_dampers_hold_on_a_constructed_approach():
+@pytest.mark.parametrize("xi, duration", [(0.1, 4.0), (None, 12.0)])  # None: the default
+def test_the_dampers_hold_on_a_constructed_approach(xi, duration):
     q0, path, scene = planar_approach()
     # the reference pushes every joint to move link 2 towards the square
     state = LoopState.compute(PLANAR, q0)
     contacts = arm_contacts(PLANAR, scene, state, per_object=True, tool_length=0.1)
     towards = -contacts.rows[np.argmin(contacts.distance)]
     null = resolve_task(state.ee_jacobian, np.zeros(2), towards)[1]
-    controller = PreviewQP()
+    controller = PreviewQP() if xi is None else PreviewQP(xi=xi)
     controller.preview = FixedReference(3.0 * null / np.linalg.norm(null))
-    log = simulate(PLANAR, path, controller, scene=scene, q0=q0, duration=4.0, progress=False)
+    log = simulate(PLANAR, path, controller, scene=scene, q0=q0, duration=duration, progress=False)
     assert not log.collided.any()
     qp = controller.qp
     distance = log.clearance_non_ee

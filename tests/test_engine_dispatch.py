@@ -477,3 +477,13 @@ def test_planar_closed_form_decoding_agrees_on_both_engines(branch):
     assert np.all(np.isnan(q1[~ok0, -2:]))
     np.testing.assert_allclose(tips1, tips0, atol=1e-12)
     np.testing.assert_allclose(j1, j0, atol=1e-12)
+
+
+def test_widened_shells_agree_on_both_engines():
+    arm = robot("pa10")
+    scene = _pa10_scene()
+    wide = scene.with_shells(scene.shells.widened(0.07))
+    q = arm.random_configurations(2000, seed=8)
+    reference, compiled = both(indices.potential, arm, q, wide)
+    np.testing.assert_array_equal(compiled, reference)
+    assert np.count_nonzero(reference < indices.potential(arm, q, scene)) > 50

@@ -325,3 +325,19 @@ def test_per_object_link_distances_keep_the_objects_apart():
             each.distance[..., k], Scene(obj).link_distances(tips).distance
         )
         np.testing.assert_array_equal(each.object_index[..., k], k)
+
+
+def test_with_shells_keeps_the_objects_and_scores_with_the_new_shells():
+    rng = np.random.default_rng(5)
+    objects = [square(1.0, 0.8, 0.3), square(-0.9, 0.4, 0.2, name="post")]
+    scene = Scene(objects, PotentialShells(0.1), points_per_link=6)
+    wide = scene.with_shells(scene.shells.widened(0.04))
+    assert wide.objects is scene.objects and wide.points_per_link == 6 and wide.planar
+    assert wide.shells.margin == 0.04 and scene.shells.margin == 0.0
+    tips = planar_chain_tips(rng.uniform(0, 2 * np.pi, (600, 3)), [0.6, 0.6, 0.6])
+    u, u_wide = scene.potential(tips), wide.potential(tips)
+    np.testing.assert_array_equal(u_wide, naive_potential(objects, wide.shells, tips, 6))
+    assert np.all(u_wide <= u) and np.any(u_wide < u)  # the wider first shell takes more points
+    np.testing.assert_array_equal(wide.in_collision(tips), scene.in_collision(tips))
+    with pytest.raises(TypeError, match="PotentialShells"):
+        scene.with_shells(0.1)

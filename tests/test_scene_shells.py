@@ -97,3 +97,34 @@ def test_nan_distance_is_rejected():
 def test_repr_shows_thickness_and_values():
     text = repr(PotentialShells(0.05))
     assert "thickness=0.05" in text and "-40000" in text and "outer_radius=0.15" in text
+
+
+def test_a_margin_widens_the_first_shell_and_moves_the_others_out():
+    dh, margin = 0.1, 0.03
+    shells = PotentialShells(dh, margin=margin)
+    v0, v1, v2, v3 = PUBLISHED
+    np.testing.assert_allclose(shells.boundaries, [0.0, 0.13, 0.23, 0.33])
+    assert shells.outer_radius == pytest.approx(0.33) and shells.margin == margin
+    # inside the object: still a collision; the growth belongs to u_1, not to u_0
+    d = np.array([-0.1, 0.0, 1e-9, 0.1, 0.13, 0.15, 0.23, 0.3, 0.33, 0.331])
+    np.testing.assert_array_equal(shells.value(d), [v0, v0, v1, v1, v1, v2, v2, v3, v3, 0.0])
+    # beyond the first shell it is the published layers at d − δ
+    far = np.linspace(0.131, 0.5, 97)
+    np.testing.assert_array_equal(shells.value(far), PotentialShells(dh).value(far - margin))
+    np.testing.assert_array_equal(shells.layer(d), [0, 0, 1, 1, 1, 2, 2, 3, 3, 4])
+
+
+def test_widened_keeps_the_layers_and_a_zero_margin_is_the_published_layers():
+    shells = PotentialShells(0.05, values=(-9.0, -4.0, -1.0))
+    wide = shells.widened(0.02)
+    np.testing.assert_array_equal(wide.values, shells.values)
+    assert wide.thickness == shells.thickness and wide.margin == 0.02
+    np.testing.assert_array_equal(shells.widened(0.0).boundaries, shells.boundaries)
+    assert "margin=0.02" in repr(wide) and "margin" not in repr(shells)
+    assert PotentialShells(2.0, values=(-1.0,), margin=0.5).outer_radius == 0.0  # no shell
+
+
+@pytest.mark.parametrize("margin", [-0.01, np.nan, np.inf, "1cm"])
+def test_bad_margin_is_rejected(margin):
+    with pytest.raises(ValueError, match="margin"):
+        PotentialShells(0.1, margin=margin)

@@ -203,3 +203,23 @@ def test_a_kept_instance_starts_collision_free_on_the_true_world(drawn):
         tips = instance.robot.tip_positions(q0)
         np.testing.assert_allclose(tips[-1, :2], instance.path.position(0.0), atol=1e-6)
         assert instance.scene.at(0.0).link_distances(tips).distance.min() > 0.0
+
+
+def test_seen_before_follows_the_cameras_first_sighting(drawn):
+    checked = 0
+    for instance in drawn.values():
+        for j, obstacle in enumerate(instance.obstacles, start=1):
+            name, seen = obstacle.name, instance.params[f"o{j}_seen_s"]
+            assert name == f"mover{j}"
+            if math.isnan(seen):
+                assert not dynamic.seen_before(instance.params, name, instance.duration)
+                continue
+            radius, horizon = instance.fov.radius, instance.fov.horizon
+            world = {o.name: o for o in instance.scene.at(seen).objects}
+            assert brute_visible(world[name], instance.path, seen, horizon, radius)
+            assert dynamic.seen_before(instance.params, name, seen)
+            assert not dynamic.seen_before(instance.params, name, seen - 1e-6)
+            checked += 1
+    assert checked >= 3
+    with pytest.raises(ValueError, match="mover"):
+        dynamic.seen_before(drawn[0].params, "lip_b", 1.0)

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._validation import check_positive, finite_array, shown
+from .._validation import check_nonnegative, check_positive, finite_array, shown
 from ..errors import InputError
 from ..kinematics.symmetry import shape_symmetries
 from ..optimize.ga import OneStepGA
@@ -87,6 +87,11 @@ class MultiplePreview(Controller):
         population, elite: GA settings (32 individuals per future time, 2 elite).
         mutation_scale: the GA's largest mutation standard deviation (rad), default 0.2.
         immigrants: random individuals per generation, default 0.
+        shell_margin: δ (m), default 0: the GA scores the future shapes with the potential's
+            first shell widened by δ (:meth:`PotentialShells.widened
+            <avoidman.scene.PotentialShells.widened>`), so that the shapes it offers keep
+            their links at least Δh + δ from every object where they can; the run's S is
+            measured with the scene's own shells.
         **ga_options: further keyword arguments of :class:`OneStepGA`.
     """
 
@@ -107,8 +112,10 @@ class MultiplePreview(Controller):
         elite: int = 2,
         mutation_scale: float = 0.2,
         immigrants: int = 0,
+        shell_margin: float = 0.0,
         **ga_options,
     ) -> None:
+        self.shell_margin = check_nonnegative(shell_margin, "shell_margin", "m")
         weights = finite_array(weights, "weights", shape=(None,))
         if weights.size == 0 or np.any(weights <= 0):
             raise InputError(
@@ -134,10 +141,11 @@ class MultiplePreview(Controller):
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
         fitness = "amsip" if context.scene is not None else "amsi"
+        self._scored: dict[int, tuple] = {}
         self.ga = OneStepGA(
             context.robot,
             fitness=fitness,
-            scene=context.scene,
+            scene=self.scored_scene(context.scene),
             population=self.population,
             elite=self.elite,
             seed=context.seed,
@@ -153,6 +161,22 @@ class MultiplePreview(Controller):
             )
         self.kv_vector = np.broadcast_to(gains, (context.robot.n,))
 
+    def scored_scene(self, scene):
+        """The scene the GA scores a shape against: ``scene`` with its first shell widened by
+        ``shell_margin`` (``scene`` itself without a margin; the same object for the same
+        scene, so that the compiled engine packs it once)."""
+        if scene is None or self.shell_margin == 0.0:
+            return scene
+        hit = self._scored.get(id(scene))
+        if hit is None or hit[0] is not scene:
+            if len(self._scored) >= 16:
+                self._scored.clear()
+            hit = self._scored[id(scene)] = (
+                scene,
+                scene.with_shells(scene.shells.widened(self.shell_margin)),
+            )
+        return hit[1]
+
     def future_times(self, t: float) -> np.ndarray:
         return t + self.step_ahead * np.arange(1, self.weights.size + 1)
 
@@ -164,7 +188,7 @@ class MultiplePreview(Controller):
         if scenes is None or all(s is self.context.scene for s in scenes):
             results = self.ga.step_many(targets)  # a static world the camera sees whole
         else:
-            results = self.ga.step_many(targets, scenes)
+            results = self.ga.step_many(targets, [self.scored_scene(s) for s in scenes])
         offered = np.array([result.q if result.ok else q for result in results])
         shapes = self.symmetries.nearest(offered, q)
         # Σ k_k q̃_k − q = Σ k_k (q̃_k − q) as Σ k_k = 1; each difference the short way round

@@ -50,13 +50,20 @@ class PreviewQP(Controller):
     :math:`\tilde q`, and this is that check.
 
     Defaults: the preview settings are multiple preview's (t̃ = 5 s, weights 0.3/0.65/0.05,
-    K_v = 0.5, the GA as a local tracker); :math:`d_{\text{in}}` = 0.3 m, ξ = 0.1 m/s and the
-    tool (0.1 m) are the QP baseline's, tuned on ``planar_steps``. The safety distance
-    :math:`d_s` = 0.1 m (the baseline's 0.02 m) is tuned on ``planar_steps`` and the static
-    study's development seed 1 only (24 instances; docs/controllers.md): there 0.02 / 0.1 /
-    0.15 m gave mean S 7262 / 8412 / 6032 and smallest non-EE clearance 6.2 / 9.8 / 13.9 cm on
-    ``planar_steps``, and on seed 1 0.02 / 0.1 m gave 24/24 successes both, mean S 6380 / 7874,
-    median clearance 5.5 / 9.8 cm; K_v = 1 instead of 0.5 gave 7658 and 9.8 cm. The weights order the three aims: the EE task
+    K_v = 0.5, the GA as a local tracker); :math:`d_{\text{in}}` = 0.3 m and the tool (0.1 m)
+    are the QP baseline's, tuned on ``planar_steps``. The safety distance :math:`d_s` = 0.1 m
+    (the baseline's 0.02 m) and the approach speed ξ = 0.03 m/s (the baseline's 0.1 m/s) are
+    tuned on ``planar_steps`` and the static study's development seed 1 only (24 instances;
+    docs/controllers.md). d_s stops a link where the first potential shell begins; ξ sets how
+    fast the reference may close a gap, :math:`\dot d \ge -\xi (d - d_s)/(d_{\text{in}} - d_s)`,
+    the gap shrinking at most like :math:`e^{-\xi t/(d_{\text{in}} - d_s)}` (a 6.7 s time
+    constant at 0.03 m/s, 2 s at 0.1 m/s): the preview's future shapes lean links towards the
+    objects, and a slow approach keeps them off d_s while the arm passes, at little cost in S
+    (S penalises a link only inside the first shell). On seed 1, ξ = 0.1 / 0.05 / 0.03 /
+    0.02 m/s gave mean S 7874 / 7630 / 7454 / 7323 and median smallest non-EE clearance
+    9.8 / 11.3 / 13.5 / 15.2 cm (the QP baseline: 7256, 9.6 cm); 0.03 m/s is the largest ξ
+    whose per-instance clearance gain over the best baseline is significant (Wilcoxon
+    p = 8e-4) with its mean S above the baseline's. The weights order the three aims: the EE task
     (:math:`w_e = 10^6`) before the dampers (:math:`w_s = 10^3`) before the reference
     (:math:`w_r = 10^{-3}`, μ = 0): a damper's slack then costs :math:`10^6` times a deviation
     from the reference, so a damper yields only where it cannot hold together with the EE task,
@@ -64,7 +71,7 @@ class PreviewQP(Controller):
     30 % faster than ξ allows in ``tests/test_control_preview_qp.py``'s constructed approach).
 
     Args:
-        horizon, weights, kv, population, elite: multiple preview's settings
+        horizon, weights, kv, population, elite, shell_margin: multiple preview's settings
             (:class:`MultiplePreview`).
         influence_distance, safety_distance, xi, task_weight, slack_weight, solver,
             tool_length: the QP's settings (:class:`QPDamper`).
@@ -86,7 +93,7 @@ class PreviewQP(Controller):
         kv: float | Sequence[float] = 0.5,
         influence_distance: float = 0.3,
         safety_distance: float = 0.1,
-        xi: float = 0.1,
+        xi: float = 0.03,
         reference_weight: float = 1e-3,
         damping: float = 0.0,
         task_weight: float = 1e6,
@@ -95,10 +102,13 @@ class PreviewQP(Controller):
         tool_length: float = 0.1,
         population: int = 32,
         elite: int = 2,
+        shell_margin: float = 0.0,
         **ga_options,
     ) -> None:
         reference_weight = check_positive(reference_weight, "reference_weight")
-        self.preview = MultiplePreview(horizon, weights, kv, population, elite, **ga_options)
+        self.preview = MultiplePreview(
+            horizon, weights, kv, population, elite, shell_margin=shell_margin, **ga_options
+        )
         self.qp = QPDamper(
             influence_distance=influence_distance,
             safety_distance=safety_distance,

@@ -12,7 +12,7 @@ from ..errors import InputError
 from ._validate import check_time, reference_point
 from .motion import Motion, Pose, Stationary, Twist
 from .polygon import Polygon
-from .scene import Scene, SceneSettings, WorkingObject
+from .scene import Scene, SceneSettings, WorkingObject, _checked_shells
 from .shapes import Box, Mesh, Sphere
 from .shells import PotentialShells
 
@@ -215,6 +215,15 @@ class DynamicScene(SceneSettings):
         self._points_per_link = template.points_per_link
         self._planar = template.planar
         self._cache: OrderedDict[float, tuple[Scene, tuple[Twist, ...] | None]] = OrderedDict()
+
+    def with_shells(self, shells: PotentialShells) -> DynamicScene:
+        """The same objects and motions with other potential shells (as
+        :meth:`Scene.with_shells <avoidman.scene.Scene.with_shells>`).
+
+        Raises:
+            WrongTypeError: ``shells`` is not a PotentialShells.
+        """
+        return DynamicScene(self._entries, _checked_shells(shells), self._points_per_link)
 
     @property
     def objects(self) -> tuple[MovingObject, ...]:

@@ -73,6 +73,14 @@ def link_fractions(points_per_link: int) -> np.ndarray:
     return t
 
 
+def _checked_shells(shells) -> PotentialShells:
+    if not isinstance(shells, PotentialShells):
+        raise WrongTypeError(
+            f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
+        )
+    return shells
+
+
 class SceneSettings:
     """What a static and a moving scene share: the potential shells, the sample points per link
     and whether the scene is planar (set by the subclass as ``_shells``, ``_points_per_link``,
@@ -154,12 +162,7 @@ class Scene(SceneSettings):
                     f"objects[{i}] must be a Polygon, Box, Sphere or Mesh, got "
                     f"{type(obj).__name__}: {obj!r}"
                 )
-        if shells is None:
-            shells = PotentialShells(DEFAULT_THICKNESS)
-        elif not isinstance(shells, PotentialShells):
-            raise WrongTypeError(
-                f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
-            )
+        shells = PotentialShells(DEFAULT_THICKNESS) if shells is None else _checked_shells(shells)
         points_per_link = check_count(
             points_per_link, "points_per_link", minimum=2, limit=MAX_POINTS_PER_LINK
         )
@@ -181,6 +184,16 @@ class Scene(SceneSettings):
         scene = object.__new__(cls)
         scene._setup(objs, shells, points_per_link, planar)
         return scene
+
+    def with_shells(self, shells: PotentialShells) -> Scene:
+        """The same objects with other potential shells (e.g. ``self.shells.widened(δ)``).
+
+        Raises:
+            WrongTypeError: ``shells`` is not a PotentialShells.
+        """
+        return Scene.from_trusted(
+            self._objects, _checked_shells(shells), self._points_per_link, self._planar
+        )
 
     @property
     def objects(self) -> tuple[WorkingObject, ...]:

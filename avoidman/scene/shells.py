@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_float_array, check_positive, finite_array, shown
+from .._validation import as_float_array, check_nonnegative, check_positive, finite_array, shown
 from ..errors import InputError
 
 PUBLISHED_VALUES: tuple[float, ...] = (-40000.0, -3000.0, -25.0, -5.0)
@@ -32,22 +32,35 @@ class PotentialShells:
     A point in :math:`u_0` is a collision. The potential of an arm shape is
     :math:`U = \sum_{ij} a(s_{ij})` over the points :math:`s_{ij}` along its links.
 
+    With a margin δ > 0 the first shell is widened by δ and the outer ones are moved out by δ,
+    :math:`u_1 = \{0 < d \le \Delta h + \delta\}`,
+    :math:`u_k = \{(k - 1)\Delta h + \delta < d \le k \Delta h + \delta\}`: the potential of
+    the objects grown by δ, with a point inside the growth in :math:`u_1`, not a collision
+    (:meth:`widened`; what the preview controllers score their future shapes with when they
+    keep a clearance, docs/theory.md §12).
+
     Args:
         thickness: Shell thickness :math:`\Delta h` in metres (SI; the caller converts
             units), finite and positive.
         values: The layer values :math:`(v_0, \dots, v_K)`, ``K + 1 >= 1`` finite numbers,
             strictly increasing and all negative. The default is the published
             (-40000, -3000, -25, -5): a collision layer and three shells.
+        margin: δ in metres, finite and >= 0 (default 0: the published layers).
 
     Raises:
-        InputError: If the thickness is not a finite positive number, or the values are empty,
-            not finite, not strictly increasing or not all negative.
+        InputError: If the thickness is not a finite positive number, the margin not a finite
+            number >= 0, or the values are empty, not finite, not strictly increasing or not all
+            negative.
     """
 
     def __init__(
-        self, thickness: float, values: tuple[float, ...] | list[float] = PUBLISHED_VALUES
+        self,
+        thickness: float,
+        values: tuple[float, ...] | list[float] = PUBLISHED_VALUES,
+        margin: float = 0.0,
     ) -> None:
         thickness = check_positive(thickness, "thickness", "metres")
+        margin = check_nonnegative(margin, "margin", "metres")
         v = finite_array(values, "values")
         if v.ndim != 1 or v.size < 1:
             raise InputError(
@@ -66,10 +79,12 @@ class PotentialShells:
                 f"values must all be negative, got v_{v.size - 1} = {v[-1]!r} in {v.tolist()}"
             )
         self._thickness = float(thickness)
+        self._margin = float(margin)
         self._values = v.copy()
         self._values.setflags(write=False)
         k = v.size - 1
         self._boundaries = np.arange(k + 1) * self._thickness
+        self._boundaries[1:] += self._margin
         self._boundaries.setflags(write=False)
         # a(d) = _table[number of boundaries strictly below d]; past the last boundary, 0.
         self._table = np.append(self._values, 0.0)
@@ -78,6 +93,19 @@ class PotentialShells:
     def thickness(self) -> float:
         r"""Shell thickness :math:`\Delta h` in metres."""
         return self._thickness
+
+    @property
+    def margin(self) -> float:
+        """The margin δ in metres by which the first shell is widened (0: the published layers)."""
+        return self._margin
+
+    def widened(self, margin: float) -> PotentialShells:
+        """The same layers with the first shell widened by ``margin`` δ (class docstring).
+
+        Raises:
+            InputError: If the margin is not a finite number >= 0.
+        """
+        return PotentialShells(self._thickness, self._values, margin)
 
     @property
     def values(self) -> np.ndarray:
@@ -91,12 +119,14 @@ class PotentialShells:
 
     @property
     def boundaries(self) -> np.ndarray:
-        r"""Outer boundaries :math:`(0, \Delta h, \dots, K \Delta h)` of the layers, read-only."""
+        r"""Outer boundaries :math:`(0, \Delta h + \delta, \dots, K \Delta h + \delta)` of the
+        layers, read-only."""
         return self._boundaries
 
     @property
     def outer_radius(self) -> float:
-        r"""Reach :math:`K \Delta h` of the outermost shell beyond the surface."""
+        r"""Reach :math:`K \Delta h + \delta` of the outermost shell beyond the surface (δ only
+        with shells: with no shell, 0)."""
         return float(self._boundaries[-1])
 
     @property
@@ -144,8 +174,9 @@ class PotentialShells:
 
     def __repr__(self) -> str:
         vals = ", ".join(f"{x:g}" for x in self._values)
+        margin = f", margin={self._margin:g}" if self._margin else ""
         return (
-            f"PotentialShells(thickness={self._thickness:g}, values=({vals}), "
+            f"PotentialShells(thickness={self._thickness:g}, values=({vals}){margin}, "
             f"outer_radius={self.outer_radius:g})"
         )
 

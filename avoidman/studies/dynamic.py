@@ -72,6 +72,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._validation import check_count
+from ..errors import InputError
 from ..scene import DynamicScene, MovingObject, Polygon, Scene, Waypoints
 from ..sim.fov import PathFieldOfView
 from . import recess, register_family
@@ -335,6 +336,21 @@ def warned(params: dict) -> bool:
     return all(
         not math.isnan(params[f"o{j}_warning_s"]) for j in range(1, int(params["obstacles"]) + 1)
     )
+
+
+def seen_before(params: dict, name: str, t: float) -> bool:
+    """Whether the camera had seen obstacle ``name`` (``"mover1"``, ``"mover2"``) by time t (its
+    first sighting, ``o<j>_seen_s``, at or before t; an obstacle never seen: False).
+
+    Raises:
+        InputError: ``name`` is not one of the instance's obstacles.
+    """
+    count = int(params["obstacles"])
+    names = [f"mover{j}" for j in range(1, count + 1)]
+    if name not in names:
+        raise InputError(f"must be one of {names}, got {name!r}", name="name")
+    seen = params[f"o{name[5:]}_seen_s"]
+    return not math.isnan(seen) and seen <= t
 
 
 @register_family

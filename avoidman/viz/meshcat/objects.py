@@ -18,7 +18,8 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
     Duck-typed: ``scene.objects`` holds polygons (``.vertices`` (k, 2), drawn as thin prisms
     in z = 0), boxes (``.center``, ``.size``, optional ``.rotation``), spheres (``.center``,
     ``.radius``) and meshes (``.vertices`` (V, 3), ``.triangles``); with ``scene.shells``
-    (``.thickness``, ``.values`` = v_0..v_K) the K shells {d ≤ k Δh} are drawn around each
+    (``.thickness``, ``.values`` = v_0..v_K, optional ``.margin`` δ) the K shells
+    {d ≤ k Δh + δ} are drawn around each
     polygon, box and sphere (not around meshes). A single object is accepted too.
 
     Args:
@@ -37,6 +38,7 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
     objects = [scene] if objects is None else list(objects)
     shells = getattr(scene, "shells", None)
     step = getattr(shells, "thickness", None)
+    widening = float(getattr(shells, "margin", 0.0))
     values = getattr(shells, "values", None)
     layers = len(values) - 1 if step is not None and values is not None else 0
     vis["scene"].delete()
@@ -51,7 +53,7 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
             node.set_object(g.TriangularMeshGeometry(points, faces), solid)
             for layer in range(1, layers + 1):
                 outline = shapes.offset_outline(
-                    obj.signed_distance, _bounds(obj, vertices), layer * step
+                    obj.signed_distance, _bounds(obj, vertices), layer * step + widening
                 )
                 if len(outline) >= 3:
                     points, faces = shapes.flat_mesh(outline, -0.002 * reach * layer)
@@ -66,7 +68,7 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
             node.set_transform(_translation(obj.center))
             for layer in range(1, layers + 1):
                 node[f"shell_{layer}"].set_object(
-                    g.Sphere(float(obj.radius) + layer * step), shell_material(layers)
+                    g.Sphere(float(obj.radius) + layer * step + widening), shell_material(layers)
                 )
         elif hasattr(obj, "size") and hasattr(obj, "center"):
             matrix = np.eye(4)
@@ -75,7 +77,7 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
             node.set_object(g.Box(np.asarray(obj.size, dtype=float).tolist()), solid)
             node.set_transform(matrix)
             for layer in range(1, layers + 1):
-                points, faces = shapes.rounded_box_mesh(obj.size, layer * step)
+                points, faces = shapes.rounded_box_mesh(obj.size, layer * step + widening)
                 node[f"shell_{layer}"].set_object(
                     g.TriangularMeshGeometry(points, faces), shell_material(layers)
                 )
@@ -83,8 +85,8 @@ def draw_scene(vis: meshcat.Visualizer, scene, thickness: float, reach: float) -
             raise TypeError(f"cannot draw scene object {obj!r}: not a polygon, box, sphere or mesh")
         bounds = getattr(obj, "bounds", None)
         if bounds is not None:
-            margin = layers * (step or 0.0)
-            box = np.asarray(bounds, dtype=float) + np.array([[-margin], [margin]])
+            grow = layers * (step or 0.0) + (widening if layers else 0.0)
+            box = np.asarray(bounds, dtype=float) + np.array([[-grow], [grow]])
             extent.append(shapes.as_points3(box))
     return np.vstack(extent)
 
