@@ -126,6 +126,11 @@ class ScenarioError(AvoidmanError, ValueError):
         super().__init__(": ".join(parts))
 
 
+class MissingDependencyError(AvoidmanError, ImportError):
+    """An optional part of avoidman whose packages are not installed; the message names them
+    and the ``pip install`` that adds them."""
+
+
 class ViewerError(AvoidmanError, RuntimeError):
     """The live view cannot start or has stopped (no free port, server died, bad output)."""
 
@@ -134,6 +139,7 @@ __all__ = [
     "AvoidmanError",
     "FrameNotFound",
     "InputError",
+    "MissingDependencyError",
     "OutsideWindowError",
     "ResourceLimitError",
     "RobotLoadError",

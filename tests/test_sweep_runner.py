@@ -7,7 +7,7 @@ import socket
 import pytest
 
 from avoidman.cli import main as cli_main
-from avoidman.errors import InputError
+from avoidman.errors import InputError, MissingDependencyError
 from avoidman.studies import make_family, run
 from avoidman.sweep.runner import MEASURED, connect, run_sweep
 from avoidman.sweep.spec import load_spec
@@ -135,3 +135,24 @@ def test_the_command_line_reports_bad_input_in_one_line(spec, tmp_path, capsys):
     bad.write_text(SMALL.replace("kv = [0.3, 0.6]", "gain = [1]"))
     assert cli_main(["sweep", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "takes no parameter 'gain'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("absent", ["distributed", "pyarrow"])
+def test_without_the_sweep_extra_the_error_names_the_missing_package(
+    absent, spec, tmp_path, capsys, monkeypatch
+):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == absent else real(name, *a)
+    )
+    assert cli_main(["sweep", spec.source, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install 'avoidman[sweep]'" in err
+    assert ("dask[distributed]" if absent == "distributed" else "pyarrow") in err
+    assert not (tmp_path / "o").exists()  # refused before anything ran or was written
+    with pytest.raises(MissingDependencyError, match=r"avoidman\[sweep\]"):
+        run_sweep(spec, tmp_path / "o2")
+    with pytest.raises(ImportError):  # a MissingDependencyError is an ImportError too
+        run_sweep(spec, tmp_path / "o2")

@@ -27,6 +27,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from .._validation import check_count
+    from ..sweep import require_sweep_packages
     from ..sweep.report import report
     from ..sweep.runner import collect, run_sweep
     from ..sweep.spec import load_spec
@@ -34,6 +35,7 @@ def run(args) -> int:
 
     if args.workers is not None:
         check_count(args.workers, "--workers", minimum=1)
+    require_sweep_packages()
     check_output_dir(args.out, "--out")
     spec = load_spec(args.spec)
     if args.status:

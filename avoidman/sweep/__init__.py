@@ -9,5 +9,34 @@
   McNemar tests, Wilson and t intervals.
 - :mod:`~avoidman.sweep.threads`: one BLAS thread per worker process.
 
-The command is ``avoidman sweep SPEC --out DIR`` (README: Studies and sweeps on Dask).
+The command is ``avoidman sweep SPEC --out DIR`` (README: Studies and sweeps on Dask). Dask
+(``distributed``) and pyarrow come with the ``sweep`` extra, ``pip install 'avoidman[sweep]'``
+(:func:`require_sweep_packages`).
 """
+
+from __future__ import annotations
+
+import importlib.util
+
+from ..errors import MissingDependencyError
+
+#: The packages of the ``sweep`` extra: import name -> the distribution pip installs.
+SWEEP_PACKAGES = {"distributed": "dask[distributed]", "pyarrow": "pyarrow"}
+
+
+def require_sweep_packages(what: str = "avoidman sweep") -> None:
+    """Check that the ``sweep`` extra is installed.
+
+    Raises:
+        MissingDependencyError: a package of the extra is missing; the message names it and the
+            ``pip install`` that adds it.
+    """
+    missing = [
+        name for name, package in SWEEP_PACKAGES.items() if importlib.util.find_spec(name) is None
+    ]
+    if missing:
+        packages = ", ".join(SWEEP_PACKAGES[name] for name in missing)
+        raise MissingDependencyError(
+            f"{what} needs {packages}, which {'is' if len(missing) == 1 else 'are'} not "
+            "installed: pip install 'avoidman[sweep]'"
+        )

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
-from . import tasks
+from . import require_sweep_packages, tasks
 from .spec import SweepSpec
 from .store import Store, read_rows
 
@@ -178,7 +178,9 @@ def run_sweep(
 
     Raises:
         InputError: see :func:`prepare_dir` and :func:`connect`.
+        MissingDependencyError: the ``sweep`` extra (Dask, pyarrow) is not installed.
     """
+    require_sweep_packages()
     from distributed import as_completed
     from tqdm.auto import tqdm
 
@@ -290,7 +292,9 @@ def collect(spec: SweepSpec, out: str | os.PathLike) -> SweepResult:
 
     Raises:
         InputError: see :func:`prepare_dir`.
+        MissingDependencyError: pyarrow (the ``sweep`` extra) is not installed.
     """
+    require_sweep_packages("reading a sweep's table")
     out = prepare_dir(out, spec, create=False)
     draw_list = tasks.draw_tasks(spec)
     order = {tasks.task_id(t): n for n, t in enumerate(draw_list)}
