@@ -180,7 +180,7 @@ def planar_approach():
     return q0, path, Scene(Polygon(square))
 
 
-@pytest.mark.parametrize("xi, duration", [(0.1, 4.0), (None, 12.0)])  # None: the default
+@pytest.mark.parametrize("xi, duration", [(0.1, 4.0), (None, 20.0)])  # None: the default
 def test_the_dampers_hold_on_a_constructed_approach(xi, duration):
     q0, path, scene = planar_approach()
     # the reference pushes every joint to move link 2 towards the square
@@ -208,10 +208,15 @@ def test_the_dampers_hold_on_a_constructed_approach(xi, duration):
 
 
 def test_registered_with_the_preview_hints_and_bad_settings_are_refused():
-    made = make_controller("preview_qp", {"multiple_horizon": 4.0, "single_horizon": 10.0})
-    assert isinstance(made, PreviewQP) and made.preview.step_ahead == 4.0
-    assert made.horizon == pytest.approx(12.0)
-    assert repr(made).startswith("PreviewQP(horizon=4")
+    hints = {"multiple_horizon": 4.0, "single_horizon": 10.0, "kv": 0.7, "weights": (1.0, 1.0)}
+    made = make_controller("preview_qp", hints)
+    # the preview's weights and K_v from the scenario, its own preview step (not multiple's)
+    default = PreviewQP().preview.step_ahead
+    assert isinstance(made, PreviewQP) and made.preview.step_ahead == default != 4.0
+    assert made.preview.kv == 0.7 and made.preview.weights.tolist() == [0.5, 0.5]
+    assert made.horizon == pytest.approx(2 * default)
+    assert repr(made).startswith(f"PreviewQP(horizon={default:g}")
+    assert make_controller("preview_qp", hints, horizon=4.0).preview.step_ahead == 4.0
     with pytest.raises(InputError, match="reference_weight"):
         PreviewQP(reference_weight=0.0)
     with pytest.raises(InputError, match="xi"):

@@ -49,21 +49,25 @@ class PreviewQP(Controller):
     stopping at :math:`d_s`: the preview servo has no distance check on its way from q to
     :math:`\tilde q`, and this is that check.
 
-    Defaults: the preview settings are multiple preview's (t̃ = 5 s, weights 0.3/0.65/0.05,
-    K_v = 0.5, the GA as a local tracker); :math:`d_{\text{in}}` = 0.3 m and the tool (0.1 m)
-    are the QP baseline's, tuned on ``planar_steps``. The safety distance :math:`d_s` = 0.1 m
-    (the baseline's 0.02 m) and the approach speed ξ = 0.03 m/s (the baseline's 0.1 m/s) are
-    tuned on ``planar_steps`` and the static study's development seed 1 only (24 instances;
+    Defaults: multiple preview's weights 0.3/0.65/0.05, K_v = 0.5 and GA (a local tracker);
+    :math:`d_{\text{in}}` = 0.3 m and the tool (0.1 m) are the QP baseline's, tuned on
+    ``planar_steps``. The safety distance :math:`d_s` = 0.1 m (the baseline's 0.02 m), the
+    approach speed ξ = 0.02 m/s (the baseline's 0.1 m/s) and the preview step t̃ = 1 s
+    (multiple preview's 5 s; a scenario's ``multiple_horizon`` is not taken) are tuned on
+    ``planar_steps`` and the static study's development seed 1 only (24 instances;
     docs/controllers.md). d_s stops a link where the first potential shell begins; ξ sets how
     fast the reference may close a gap, :math:`\dot d \ge -\xi (d - d_s)/(d_{\text{in}} - d_s)`,
-    the gap shrinking at most like :math:`e^{-\xi t/(d_{\text{in}} - d_s)}` (a 6.7 s time
-    constant at 0.03 m/s, 2 s at 0.1 m/s): the preview's future shapes lean links towards the
-    objects, and a slow approach keeps them off d_s while the arm passes, at little cost in S
-    (S penalises a link only inside the first shell). On seed 1, ξ = 0.1 / 0.05 / 0.03 /
-    0.02 m/s gave mean S 7874 / 7630 / 7454 / 7323 and median smallest non-EE clearance
-    9.8 / 11.3 / 13.5 / 15.2 cm (the QP baseline: 7256, 9.6 cm); 0.03 m/s is the largest ξ
-    whose per-instance clearance gain over the best baseline is significant (Wilcoxon
-    p = 8e-4) with its mean S above the baseline's. The weights order the three aims: the EE task
+    so a gap shrinks at most like :math:`e^{-\xi t/(d_{\text{in}} - d_s)}` (a 10 s time
+    constant at 0.02 m/s, 2 s at 0.1 m/s): the future shapes lean links towards the objects,
+    and a slow approach keeps them off d_s while the arm passes, at little cost in S (S
+    penalises a link point only inside the first shell). With the dampers keeping the links
+    clear, a long preview no longer pays in S: on seed 1, t̃ = 5 / 3 / 1 / 0.5 s at
+    ξ = 0.02 m/s gave mean S 7323 / 8163 / 8440 / 8435 and median smallest non-EE clearance
+    15.2 / 14.1 / 14.3 / 14.3 cm (the QP baseline: 7256, 9.6 cm). The rule, on seed 1 alone:
+    the largest mean S among the settings whose per-instance clearance gain over the best
+    baseline is significant (Wilcoxon p < 0.01), over the 22 settings of t̃ (0.5–5 s) and ξ
+    (0.02–0.1 m/s) of docs/controllers.md: t̃ = 1 s, ξ = 0.02 m/s (S +1185, p = 1e-7; clearance
+    +3.5 cm, p = 9e-4). The weights order the three aims: the EE task
     (:math:`w_e = 10^6`) before the dampers (:math:`w_s = 10^3`) before the reference
     (:math:`w_r = 10^{-3}`, μ = 0): a damper's slack then costs :math:`10^6` times a deviation
     from the reference, so a damper yields only where it cannot hold together with the EE task,
@@ -84,16 +88,21 @@ class PreviewQP(Controller):
     """
 
     name = "preview_qp"
-    hint_keys: ClassVar[dict[str, str]] = MultiplePreview.hint_keys  # the preview's settings
+    #: the preview's settings a scenario gives (its weights, K_v, population), not its preview
+    #: step: a scenario's ``multiple_horizon`` is multiple preview's, and the preview QP's own
+    #: (tuned with the dampers, docs/controllers.md) differs
+    hint_keys: ClassVar[dict[str, str]] = {
+        key: name for key, name in MultiplePreview.hint_keys.items() if name != "horizon"
+    }
 
     def __init__(
         self,
-        horizon: float = 5.0,
+        horizon: float = 1.0,
         weights: Sequence[float] = (0.3, 0.65, 0.05),
         kv: float | Sequence[float] = 0.5,
         influence_distance: float = 0.3,
         safety_distance: float = 0.1,
-        xi: float = 0.03,
+        xi: float = 0.02,
         reference_weight: float = 1e-3,
         damping: float = 0.0,
         task_weight: float = 1e6,
