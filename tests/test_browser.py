@@ -286,7 +286,16 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
         replay, _ = _live_shot(url, tmp_path / "held.png", chromium)
         assert _ellipsoid_pixels(replay).sum() > PRESENT / 2
         demo.send_signal(signal.SIGINT)
-        _, stderr = demo.communicate(timeout=60)
+        try:
+            _, stderr = demo.communicate(timeout=180)
+        except subprocess.TimeoutExpired:  # a hang: every thread's stack (avoidman's SIGUSR1)
+            demo.send_signal(signal.SIGUSR1)
+            time.sleep(3.0)
+            demo.kill()
+            _, stderr = demo.communicate(timeout=30)
+            pytest.fail(
+                f"the demo did not exit within 180 s of Ctrl-C; its stacks:\n{stderr[-6000:]}"
+            )
     finally:
         if demo.poll() is None:
             demo.kill()

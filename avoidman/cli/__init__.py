@@ -7,7 +7,9 @@ refuses) prints one line on stderr and exits 2; anything else is a bug and shows
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import importlib
+import signal
 import sys
 
 from ..errors import AvoidmanError
@@ -50,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     Bad input — an :class:`~avoidman.errors.AvoidmanError` or an argument argparse refuses — is
     one line on stderr and exit code 2; any other exception is a bug and propagates (traceback).
     """
+    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID` prints every thread's stack, for a hang
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
