@@ -53,7 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     one line on stderr and exit code 2; any other exception is a bug and propagates (traceback).
     """
     if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID` prints every thread's stack, for a hang
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+        try:
+            faulthandler.register(signal.SIGUSR1, all_threads=True)
+        except (AttributeError, OSError, ValueError):  # a stderr without a file (captured)
+            pass
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
