@@ -201,6 +201,10 @@ def _ellipsoid_pixels(image) -> np.ndarray:
     return color_mask(image, COLOR_COMPLETE) | color_mask(image, COLOR_PARTIAL)
 
 
+def _sigint_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _live_shot(url, path, chromium, patience: float = 240.0) -> tuple[np.ndarray, int]:
     """A screenshot of the live page once it shows the arm, and the real milliseconds it took.
 
@@ -242,6 +246,9 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # Ctrl-C as in a terminal: a test run started in the background of a non-interactive
+        # shell has SIGINT ignored, and the demo would inherit that and never stop on it
+        preexec_fn=_sigint_default,
     )
     try:
         output = _Lines(demo.stdout)
