@@ -73,11 +73,10 @@ def link_fractions(points_per_link: int) -> np.ndarray:
     return t
 
 
-def _checked_shells(shells) -> PotentialShells:
+def _checked_shells(shells, none_allowed: bool = False) -> PotentialShells:
     if not isinstance(shells, PotentialShells):
-        raise WrongTypeError(
-            f"shells must be a PotentialShells or None, got {type(shells).__name__}: {shells!r}"
-        )
+        what = "a PotentialShells or None" if none_allowed else "a PotentialShells"
+        raise WrongTypeError(f"shells must be {what}, got {type(shells).__name__}: {shells!r}")
     return shells
 
 
@@ -162,7 +161,11 @@ class Scene(SceneSettings):
                     f"objects[{i}] must be a Polygon, Box, Sphere or Mesh, got "
                     f"{type(obj).__name__}: {obj!r}"
                 )
-        shells = PotentialShells(DEFAULT_THICKNESS) if shells is None else _checked_shells(shells)
+        shells = (
+            PotentialShells(DEFAULT_THICKNESS)
+            if shells is None
+            else _checked_shells(shells, none_allowed=True)
+        )
         points_per_link = check_count(
             points_per_link, "points_per_link", minimum=2, limit=MAX_POINTS_PER_LINK
         )

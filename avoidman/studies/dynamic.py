@@ -264,7 +264,7 @@ def aim(
     s = params[f"o{j}_fraction"]
     point = tips[link - 1] + s * (tips[link] - tips[link - 1])
     angle = math.radians(params[f"o{j}_direction"])
-    name = f"mover{j}"
+    name = obstacle_name(j)
     obstacle = Obstacle(
         name,
         obstacle_outline(params, j),
@@ -338,6 +338,11 @@ def warned(params: dict) -> bool:
     )
 
 
+def obstacle_name(j: int) -> str:
+    """The name of an instance's obstacle j (1-based), as collisions report it."""
+    return f"mover{j}"
+
+
 def seen_before(params: dict, name: str, t: float) -> bool:
     """Whether the camera had seen obstacle ``name`` (``"mover1"``, ``"mover2"``) by time t (its
     first sighting, ``o<j>_seen_s``, at or before t; an obstacle never seen: False).
@@ -345,11 +350,10 @@ def seen_before(params: dict, name: str, t: float) -> bool:
     Raises:
         InputError: ``name`` is not one of the instance's obstacles.
     """
-    count = int(params["obstacles"])
-    names = [f"mover{j}" for j in range(1, count + 1)]
+    names = [obstacle_name(j) for j in range(1, int(params["obstacles"]) + 1)]
     if name not in names:
         raise InputError(f"must be one of {names}, got {name!r}", name="name")
-    seen = params[f"o{name[5:]}_seen_s"]
+    seen = params[f"o{names.index(name) + 1}_seen_s"]
     return not math.isnan(seen) and seen <= t
 
 
