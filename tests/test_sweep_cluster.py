@@ -27,7 +27,10 @@ seeds = [0]
 n = 2
 options = { start_generations = 20, map_step_deg = 30.0 }
 [runs]
-duration = 6.0
+# long enough that the sweep is still running when the client is killed: on a fast machine
+# 6 s runs (0.15 s of work each) let the whole sweep end, and its parts be compacted, between
+# two polls for the first part on disk
+duration = 40.0
 [[controllers]]
 name = "none"
 [[controllers]]
