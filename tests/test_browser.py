@@ -205,13 +205,13 @@ def _sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _live_shot(url, path, chromium, patience: float = 240.0) -> tuple[np.ndarray, int]:
+def _live_shot(url, path, chromium, demo, patience: float = 240.0) -> tuple[np.ndarray, int]:
     """A screenshot of the live page once it shows the arm, and the real milliseconds it took.
 
     The URL is printed before the first frame (a cold start may still be compiling) and a
     loaded machine slows the page's loading over its websocket, so the shot is tried again,
     each time giving the page twice as long (8 s, 16 s, 32 s), until the arm is drawn or
-    ``patience`` seconds have passed."""
+    ``patience`` seconds have passed; a demo that has exited fails the test with its output."""
     deadline = time.monotonic() + patience
     wall_ms = 8000
     while True:
@@ -219,9 +219,26 @@ def _live_shot(url, path, chromium, patience: float = 240.0) -> tuple[np.ndarray
             str(screenshot(url, path, size=LIVE_SIZE, wall_ms=wall_ms, browser=chromium))
         )
         assert image.shape[:2] == (LIVE_SIZE[1], LIVE_SIZE[0])
-        if _ellipsoid_pixels(image).sum() > PRESENT / 2 or time.monotonic() > deadline:
+        drawn = _ellipsoid_pixels(image).sum()
+        if drawn > PRESENT / 2:
             return image, wall_ms
+        if demo.poll() is not None:
+            pytest.fail(f"the demo exited ({demo.returncode}) with the page empty:\n{_tail(demo)}")
+        if time.monotonic() > deadline:
+            pytest.fail(
+                f"{url} showed {drawn} ellipsoid pixels after {patience:.0f} s of shots "
+                f"(the last held {wall_ms / 1000:.0f} s; the demo is running; see {path})"
+            )
         wall_ms = min(2 * wall_ms, 32000)
+
+
+def _tail(process) -> str:
+    """The last lines a finished process wrote to its standard error."""
+    try:
+        _, stderr = process.communicate(timeout=10)
+    except (subprocess.TimeoutExpired, ValueError):
+        return "(its standard error could not be read)"
+    return (stderr or "")[-4000:]
 
 
 def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, tmp_path):
@@ -253,9 +270,8 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
     try:
         output = _Lines(demo.stdout)
         url = output.wait_for("meshcat: http://127.0.0.1:")[1].split()[-1]
-        first, wall_ms = _live_shot(url, tmp_path / "first.png", chromium)
-        a = _ellipsoid_pixels(first)
-        assert a.sum() > PRESENT / 2  # the arm is drawn
+        first, wall_ms = _live_shot(url, tmp_path / "first.png", chromium, demo)
+        a = _ellipsoid_pixels(first)  # the arm is drawn (else _live_shot fails)
         # later screenshots until the ellipsoids are elsewhere (a loaded machine slows every
         # step); the run (200 s of paced motion) must still be going when the motion is seen
         for attempt in range(12):
@@ -290,8 +306,7 @@ def test_a_browser_watches_the_demo_move_and_the_held_replay_answers(chromium, t
             assert page.status == 200 and b"MeshCat" in page.read()
         # a new page loads the whole recorded run over the websocket, which on a loaded machine
         # takes longer than any fixed virtual-time budget: real time, as for the live shots
-        replay, _ = _live_shot(url, tmp_path / "held.png", chromium)
-        assert _ellipsoid_pixels(replay).sum() > PRESENT / 2
+        _live_shot(url, tmp_path / "held.png", chromium, demo)  # fails unless the arm is drawn
         demo.send_signal(signal.SIGINT)
         try:
             _, stderr = demo.communicate(timeout=180)
