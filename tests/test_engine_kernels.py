@@ -124,3 +124,47 @@ def test_compiled_newton_rows_converge_onto_their_targets():
     assert ok.mean() > 0.5
     np.testing.assert_allclose(robot.task_position(q[ok]), targets[ok], atol=1e-9)
     np.testing.assert_array_equal(q[ok][:, par.free_index], genes[ok])
+
+
+def _lanes_cases(robot, seed):
+    """Near-singular configurations (on the PA10, upright with the elbow and wrist from 1e-1 to
+    1e-12 rad off straight, and exactly straight), a NaN row and an infinite one, then random
+    configurations."""
+    rng = np.random.default_rng(seed)
+    q = robot.random_configurations(90, seed=seed)
+    near = np.repeat(q[:12], 2, axis=0)
+    offsets = np.geomspace(1e-1, 1e-12, 12)
+    near[::2, 1:] = np.r_[offsets, [0.0]][: near[::2].shape[0], None]  # all but the base joint
+    near[1::2, 3:] = offsets[:, None] * rng.choice([-1.0, 1.0], (12, 1))
+    bad = q[:2].copy()
+    bad[0, 2], bad[1, -1] = np.nan, np.inf
+    return np.ascontiguousarray(np.concatenate([near, bad, q]))
+
+
+@pytest.mark.parametrize(("name", "task"), [("pa10", None), ("pa10", "full"), ("panda", None)])
+@pytest.mark.parametrize("count", [8, 9, 63, 64, 65, 116])
+def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(name, task, count):
+    """The lanes kernel (batches of 8 and more) against the kernel of single configurations,
+    on every output array, for batches that fill, overfill and underfill the lanes."""
+    from avoidman.engine.kernels import first, lanes
+    from avoidman.engine.pack import packed_chain
+
+    robot = am.load_robot(name, task=task, load_geometry=False)
+    chain = packed_chain(robot)
+    q = _lanes_cases(robot, seed=count)
+    q = np.ascontiguousarray(q[:count])
+    results = []
+    for kernel in (first.analyze_rows, lanes.analyze_rows):
+        out = calls.analysis_outputs(len(q), robot.n, chain.rows.size)
+        for array in out.values():
+            array.fill(-7)  # a value never written would show
+        kernel(0, len(q), q, chain.joints, chain.parent, chain.offset, chain.rows, 1e-12, 1e-6,
+               chain.coefficients, *out.values())  # fmt: skip
+        results.append(out)
+    flags = results[0]["flags"]
+    assert np.any(flags == calls.NOT_FINITE) == (count > 24)
+    if name == "pa10" and task is None and count > 24:  # near-singular rows are flagged
+        assert np.sum(flags[:24] == first.SINGULAR) >= 2
+        assert np.sum(flags[:24] == first.NEAR_SINGULAR) >= 4
+    for field in results[0]:
+        np.testing.assert_array_equal(results[1][field], results[0][field], err_msg=field)

@@ -97,3 +97,13 @@ def test_close_stops_a_child_still_running(auto):
     assert engine.active_engine() == "numba" and select._held == 0
     prepared._thread.join(60)
     assert not prepared.ready.is_set()
+
+
+def test_every_kernel_module_is_one_whose_signatures_are_reported():
+    """A kernel module missing from KERNEL_MODULES would compile on the run's first call."""
+    from pathlib import Path
+
+    import avoidman.engine.kernels as kernels
+
+    modules = {p.stem for p in Path(kernels.__file__).parent.glob("*.py") if p.stem != "__init__"}
+    assert set(warmup.KERNEL_MODULES) == modules

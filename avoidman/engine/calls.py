@@ -11,6 +11,7 @@ from numba import get_num_threads
 from .kernels import breed as _breed
 from .kernels import chain as _chain
 from .kernels import first as _first
+from .kernels import lanes as _lanes
 from .kernels import newton as _newton
 from .kernels import planar_decode as _planar_decode
 from .kernels import planar_map as _planar_map
@@ -75,9 +76,11 @@ def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, o
     count, n = configurations.shape
     if out is None:
         out = analysis_outputs(count, n, chain.rows.size)
+    # a batch decomposes its link matrices side by side (bit for bit the same)
+    rows_kernel = _lanes.analyze_rows if count >= _lanes.FEWEST else _first.analyze_rows
     _run(
-        _first.analyze_rows,
-        _first.analyze_parallel,
+        rows_kernel,
+        _lanes.analyze_parallel,
         count,
         configurations,
         chain.joints,

@@ -39,6 +39,7 @@ KERNEL_MODULES = (
     "chain",
     "first",
     "jacobi",
+    "lanes",
     "newton",
     "orientation",
     "planar_decode",

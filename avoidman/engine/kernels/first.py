@@ -166,6 +166,86 @@ def measure(sigma, rank, coefficients, strict):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
+def analysis_scratch(n, m):  # pragma: no cover
+    """Work arrays of :func:`configuration_stage` and :func:`link_ellipsoid` for n joints and
+    m task rows: (chain scratch, U, work, norms, basis, reflectors, betas)."""
+    return (
+        np.empty((n + 2, 18)),
+        np.empty((m, m)),
+        np.empty((m, n)),
+        np.empty(m),
+        np.empty((n, n)),
+        np.empty((n, m)),
+        np.empty(m),
+    )
+
+
+@njit(cache=True, nogil=True)
+def configuration_stage(
+    b,
+    configurations,
+    joints,
+    parent,
+    offset,
+    rows,
+    rtol,
+    near_ratio,
+    tips,
+    jacobians,
+    matrices,
+    projector,
+    sigma,
+    axes,
+    rank,
+    volume,
+    ee_sigma,
+    tolerance,
+    flags,
+    scratch,
+):  # pragma: no cover
+    """Everything of configuration b but its link ellipsoids; returns k (−1: not finite).
+
+    Forward kinematics, the EE decomposition and flags, L_n, ¹M_i = J_i L_n for every link and
+    the orthonormal null basis N in ``scratch[4][:, :k]`` (:func:`null_basis`); link n's
+    ellipsoid ("none" by definition) is written too. A configuration with a non-finite joint
+    value is flagged :data:`NOT_FINITE` and nothing else of its row is written.
+    """
+    n = configurations.shape[1]
+    m = rows.shape[0]
+    chain_scratch, u, work, norms, basis, reflectors, betas = scratch
+    finite = True
+    for j in range(n):
+        finite = finite and math.isfinite(configurations[b, j])
+    if not finite:
+        flags[b] = NOT_FINITE
+        return -1
+    forward_one(
+        configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], chain_scratch
+    )
+    J = jacobians[b]
+    tol, flag = ee_decomposition(J[n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms)
+    tolerance[b], flags[b] = tol, flag
+    P = projector[b]
+    projector_from_rows(work, ee_sigma[b], tol, P)
+    k = null_basis(work, ee_sigma[b], tol, basis, reflectors, betas)
+    for i in range(n):
+        used = min(parent[i] + 1, n)
+        for a in range(m):
+            for c in range(n):
+                total = 0.0
+                for d in range(used):
+                    total += J[i, a, d] * P[d, c]
+                matrices[b, i, a, c] = total
+    for a in range(m):
+        sigma[b, n - 1, a] = 0.0
+        for c in range(m):
+            axes[b, n - 1, a, c] = 1.0 if a == c else 0.0
+    rank[b, n - 1] = 0
+    volume[b, n - 1] = 0.0
+    return k
+
+
+@njit(cache=True, nogil=True)
 def analyze_rows(
     lo,
     hi,
@@ -197,80 +277,17 @@ def analyze_rows(
         {}^1M_i = U_i \\operatorname{diag}(\\sigma_i) V_i^\\top,\\qquad
         V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
 
-    (docs/theory.md §3, §4). ¹M_n = J_n L_n is stored but not decomposed (its ellipsoid is
-    "none" by definition). A configuration with a non-finite joint value is flagged
-    :data:`NOT_FINITE` and skipped.
+    (docs/theory.md §3, §4), one configuration at a time (batches of at least
+    :data:`~.lanes.LANES` go through :func:`~.lanes.analyze_rows`). ¹M_n = J_n L_n is stored
+    but not decomposed (its ellipsoid is "none" by definition). A configuration with a
+    non-finite joint value is flagged :data:`NOT_FINITE` and skipped.
     """
     n = configurations.shape[1]
-    m = rows.shape[0]
-    scratch = np.empty((n + 2, 18))
-    u = np.empty((m, m))
-    work = np.empty((m, n))
-    norms = np.empty(m)
-    basis = np.empty((n, n))
-    reflectors = np.empty((n, m))
-    betas = np.empty(m)
+    scratch = analysis_scratch(n, rows.shape[0])
+    _, _, work, norms, basis, _, _ = scratch
     for b in range(lo, hi):
-        finite = True
-        for j in range(n):
-            finite = finite and math.isfinite(configurations[b, j])
-        if not finite:
-            flags[b] = NOT_FINITE
-            continue
-        forward_one(configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], scratch)
-        J = jacobians[b]
-        tol, flag = ee_decomposition(J[n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms)
-        tolerance[b], flags[b] = tol, flag
-        P = projector[b]
-        projector_from_rows(work, ee_sigma[b], tol, P)
-        k = null_basis(work, ee_sigma[b], tol, basis, reflectors, betas)
-        for i in range(n):
-            used = min(parent[i] + 1, n)
-            for a in range(m):
-                for c in range(n):
-                    total = 0.0
-                    for d in range(used):
-                        total += J[i, a, d] * P[d, c]
-                    matrices[b, i, a, c] = total
-        for i in range(n - 1):
-            rank[b, i] = link_ellipsoid(J[i], basis, k, tol, axes[b, i], sigma[b, i], work, norms)
-            volume[b, i] = measure(sigma[b, i], rank[b, i], coefficients, False)
-        for a in range(m):
-            sigma[b, n - 1, a] = 0.0
-            for c in range(m):
-                axes[b, n - 1, a, c] = 1.0 if a == c else 0.0
-        rank[b, n - 1] = 0
-        volume[b, n - 1] = 0.0
-
-
-@njit(cache=True, nogil=True, parallel=True)
-def analyze_parallel(
-    configurations,
-    joints,
-    parent,
-    offset,
-    rows,
-    rtol,
-    near_ratio,
-    coefficients,
-    tips,
-    jacobians,
-    matrices,
-    projector,
-    sigma,
-    axes,
-    rank,
-    volume,
-    ee_sigma,
-    tolerance,
-    flags,
-):  # pragma: no cover
-    """:func:`analyze_rows` in chunks of :data:`CHUNK` configurations over numba's threads."""
-    count = configurations.shape[0]
-    for c in prange((count + CHUNK - 1) // CHUNK):
-        analyze_rows(
-            c * CHUNK,
-            min(count, (c + 1) * CHUNK),
+        k = configuration_stage(
+            b,
             configurations,
             joints,
             parent,
@@ -278,7 +295,6 @@ def analyze_parallel(
             rows,
             rtol,
             near_ratio,
-            coefficients,
             tips,
             jacobians,
             matrices,
@@ -290,7 +306,16 @@ def analyze_parallel(
             ee_sigma,
             tolerance,
             flags,
+            scratch,
         )
+        if k < 0:
+            continue
+        J = jacobians[b]
+        for i in range(n - 1):
+            rank[b, i] = link_ellipsoid(
+                J[i], basis, k, tolerance[b], axes[b, i], sigma[b, i], work, norms
+            )
+            volume[b, i] = measure(sigma[b, i], rank[b, i], coefficients, False)
 
 
 @njit(cache=True, nogil=True)

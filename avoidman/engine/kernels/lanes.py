@@ -1,0 +1,314 @@
+"""The link ellipsoids of :data:`LANES` configurations at once, lane-last, compiled.
+
+The scalar kernels (:mod:`.first`, :mod:`.jacobi`) decompose one small matrix at a time: the
+3 × 4 matrices J_i N of a 7-joint arm leave a core's vector units mostly idle. Here the same
+arithmetic runs on :data:`LANES` configurations side by side, every array's last axis the lane,
+so that each step is one vector instruction over the lanes. Branches become selections: a pair
+that the scalar one-sided Jacobi skips (already orthogonal) gets the rotation c = 1, s = 0 here,
+which leaves its rows, its columns of U and its norms exactly as they were; a sweep loop runs
+until no lane rotates, and a lane that stopped rotating finds the same pairs orthogonal in every
+further sweep. So each lane's singular values, axes and rank are those of
+:func:`~.first.link_ellipsoid`, bit for bit (the tests check it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .chain import CHUNK
+from .first import analysis_scratch, configuration_stage, measure
+from .jacobi import EPS, MAX_SWEEPS
+
+#: Most configurations decomposed side by side: a chunk of the threaded drivers. Every inner
+#: loop runs over the lanes; 64 of them (8 AVX-512 or 16 AVX2 vectors) amortise each loop's
+#: set-up, where 8 lanes measured 2× slower per matrix (a 3 × 4 Jacobi SVD: 206 against 103 ns;
+#: 360 ns one at a time).
+LANES = CHUNK
+
+#: Fewest configurations that :func:`analyze_rows` takes faster than the one-at-a-time kernel.
+FEWEST = 8
+
+
+@njit(cache=True, nogil=True)
+def lanes_scratch(n, m, lanes):  # pragma: no cover
+    """Work arrays of :func:`jacobi_lanes` and :func:`analyze_rows`: (norms, γ, c, s, swapped)
+    for the Jacobi, then per lane the null basis, k, the link's J_i, J_i N, U, σ and ‖J_i N‖²_F."""
+    return (
+        (
+            np.empty((m, lanes)),
+            np.empty(lanes),
+            np.empty(lanes),
+            np.empty(lanes),
+            np.empty(lanes, np.bool_),
+        ),
+        np.zeros((n, n, lanes)),
+        np.zeros(lanes, np.int64),
+        np.zeros((m, n, lanes)),
+        np.zeros((m, n, lanes)),
+        np.empty((m, m, lanes)),
+        np.empty((m, lanes)),
+        np.empty(lanes),
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _pair_rotation(gamma, norms, p, q, cosine, sine):  # pragma: no cover
+    """The rotation (c, s) of rows p, q in every lane, their norms α, β updated in place;
+    (1, 0) and unchanged norms where the pair is already orthogonal. Returns how many lanes
+    rotate. One loop of plain arithmetic and selections over a run-time number of lanes: it
+    compiles to vector instructions (square roots and divisions included), where the time goes."""
+    rotated = 0
+    for lane in range(gamma.shape[0]):
+        g, a, b = gamma[lane], norms[p, lane], norms[q, lane]
+        active = abs(g) > EPS * math.sqrt(abs(a * b))
+        zeta = (b - a) / (2.0 * g)
+        far = 0.5 / zeta
+        near = 1.0 / (zeta + math.copysign(math.sqrt(1.0 + zeta * zeta), zeta))
+        t = far if abs(zeta) >= 1e150 else near
+        c_ = 1.0 / math.sqrt(1.0 + t * t)
+        cosine[lane] = c_ if active else 1.0
+        sine[lane] = c_ * t if active else 0.0
+        t = t * g if active else 0.0
+        norms[p, lane] = a - t
+        norms[q, lane] = b + t
+        rotated += active
+    return rotated
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def jacobi_lanes(rows, k, u, sigma, scratch):  # pragma: no cover
+    """:func:`~.jacobi.jacobi_rows` of the matrices rows[:, :k, l] (m, k) of every lane l.
+
+    .. math::
+
+        \\zeta = \\frac{\\beta - \\alpha}{2\\gamma},\\quad
+        t = \\frac{\\operatorname{sign}\\zeta}{|\\zeta| + \\sqrt{1 + \\zeta^2}},\\quad
+        (c, s) = \\begin{cases} (1/\\sqrt{1+t^2},\\ c\\,t) &
+        |\\gamma| > \\epsilon\\sqrt{\\alpha\\beta} \\\\ (1, 0) & \\text{otherwise} \\end{cases}
+
+    (docs/theory.md §3), then the same descending sort, one column of U negated per swap.
+    ``rows`` (m, k, L) is left orthogonalised but unsorted (the link ellipsoids need only σ and
+    U); ``u`` (m, m, L) and ``sigma`` (m, L) receive U and σ; ``scratch`` is the first item of
+    :func:`lanes_scratch`.
+    """
+    norms, gamma, cosine, sine, swapped = scratch
+    m = rows.shape[0]
+    lanes = rows.shape[2]
+    for p in range(m):
+        for q in range(m):
+            for lane in range(lanes):
+                u[p, q, lane] = 1.0 if p == q else 0.0
+    for _ in range(MAX_SWEEPS):
+        for p in range(m):
+            for lane in range(lanes):
+                norms[p, lane] = 0.0
+            for c in range(k):
+                for lane in range(lanes):
+                    norms[p, lane] += rows[p, c, lane] * rows[p, c, lane]
+        rotated = 0
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                for lane in range(lanes):
+                    gamma[lane] = 0.0
+                for c in range(k):
+                    for lane in range(lanes):
+                        gamma[lane] += rows[p, c, lane] * rows[q, c, lane]
+                rotated += _pair_rotation(gamma, norms, p, q, cosine, sine)
+                for c in range(k):
+                    for lane in range(lanes):
+                        rp, rq = rows[p, c, lane], rows[q, c, lane]
+                        rows[p, c, lane] = cosine[lane] * rp - sine[lane] * rq
+                        rows[q, c, lane] = sine[lane] * rp + cosine[lane] * rq
+                for c in range(m):
+                    for lane in range(lanes):
+                        up, uq = u[c, p, lane], u[c, q, lane]
+                        u[c, p, lane] = cosine[lane] * up - sine[lane] * uq
+                        u[c, q, lane] = sine[lane] * up + cosine[lane] * uq
+        if rotated == 0:
+            break
+    for p in range(m):
+        for lane in range(lanes):
+            sigma[p, lane] = 0.0
+        for c in range(k):
+            for lane in range(lanes):
+                sigma[p, lane] += rows[p, c, lane] * rows[p, c, lane]
+        for lane in range(lanes):
+            sigma[p, lane] = math.sqrt(sigma[p, lane])
+    for _ in range(m - 1):
+        for j in range(m - 1):
+            for lane in range(lanes):
+                a, b = sigma[j, lane], sigma[j + 1, lane]
+                swap = a < b
+                swapped[lane] = swap
+                sigma[j, lane] = b if swap else a
+                sigma[j + 1, lane] = a if swap else b
+            for c in range(m):
+                for lane in range(lanes):
+                    a, b = u[c, j, lane], u[c, j + 1, lane]
+                    u[c, j, lane] = b if swapped[lane] else a
+                    u[c, j + 1, lane] = -a if swapped[lane] else b
+
+
+@njit(cache=True, nogil=True)
+def analyze_rows(
+    lo,
+    hi,
+    configurations,
+    joints,
+    parent,
+    offset,
+    rows,
+    rtol,
+    near_ratio,
+    coefficients,
+    tips,
+    jacobians,
+    matrices,
+    projector,
+    sigma,
+    axes,
+    rank,
+    volume,
+    ee_sigma,
+    tolerance,
+    flags,
+):  # pragma: no cover
+    """:func:`~.first.analyze_rows` of configurations lo..hi − 1, :data:`LANES` at a time.
+
+    Each configuration's own stage (:func:`~.first.configuration_stage`) runs alone; then, link
+    by link, W_i = J_i N of every lane is formed and decomposed by :func:`jacobi_lanes`, padded
+    with zero columns to the largest k of the lanes (zeros add nothing to any sum of the
+    algorithm, so the padding changes no bit). As in :func:`~.first.link_ellipsoid`, a link with
+    ‖W_i‖_F ≤ τ has rank 0 and U = I.
+    """
+    n = configurations.shape[1]
+    m = rows.shape[0]
+    scratch = analysis_scratch(n, m)
+    basis = scratch[4]
+    lanes = max(1, min(LANES, hi - lo))
+    jacobi, bases, ks, link, product, u, singular, frobenius = lanes_scratch(n, m, lanes)
+    for start in range(lo, hi, lanes):
+        count = min(lanes, hi - start)
+        widest = 0
+        for lane in range(lanes):
+            k = -1
+            if lane < count:
+                k = configuration_stage(
+                    start + lane,
+                    configurations,
+                    joints,
+                    parent,
+                    offset,
+                    rows,
+                    rtol,
+                    near_ratio,
+                    tips,
+                    jacobians,
+                    matrices,
+                    projector,
+                    sigma,
+                    axes,
+                    rank,
+                    volume,
+                    ee_sigma,
+                    tolerance,
+                    flags,
+                    scratch,
+                )
+            ks[lane] = k
+            for d in range(n):
+                for c in range(n):
+                    bases[d, c, lane] = basis[d, c] if c < k else 0.0
+            widest = max(widest, k)
+        for i in range(n - 1):
+            used = min(parent[i] + 1, n)
+            for lane in range(lanes):
+                b = start + lane
+                for a in range(m):
+                    for d in range(used):
+                        link[a, d, lane] = jacobians[b, i, a, d] if ks[lane] >= 0 else 0.0
+            for lane in range(lanes):
+                frobenius[lane] = 0.0
+            for a in range(m):
+                for c in range(widest):
+                    for lane in range(lanes):
+                        product[a, c, lane] = 0.0
+                    for d in range(used):
+                        for lane in range(lanes):
+                            product[a, c, lane] += link[a, d, lane] * bases[d, c, lane]
+                    for lane in range(lanes):
+                        frobenius[lane] += product[a, c, lane] * product[a, c, lane]
+            jacobi_lanes(product, widest, u, singular, jacobi)
+            for lane in range(count):
+                b = start + lane
+                if ks[lane] < 0:
+                    continue
+                tol = tolerance[b]
+                decomposed = math.sqrt(frobenius[lane]) > tol
+                found = 0
+                for a in range(m):
+                    value = singular[a, lane] if decomposed else 0.0
+                    if value > tol:
+                        found += 1
+                    else:
+                        value = 0.0
+                    sigma[b, i, a] = value
+                    for c in range(m):
+                        identity = 1.0 if a == c else 0.0
+                        axes[b, i, a, c] = u[a, c, lane] if decomposed else identity
+                rank[b, i] = found
+                volume[b, i] = measure(sigma[b, i], found, coefficients, False)
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def analyze_parallel(
+    configurations,
+    joints,
+    parent,
+    offset,
+    rows,
+    rtol,
+    near_ratio,
+    coefficients,
+    tips,
+    jacobians,
+    matrices,
+    projector,
+    sigma,
+    axes,
+    rank,
+    volume,
+    ee_sigma,
+    tolerance,
+    flags,
+):  # pragma: no cover
+    """:func:`analyze_rows` in chunks of :data:`~.chain.CHUNK` configurations over numba's
+    threads."""
+    count = configurations.shape[0]
+    for c in prange((count + CHUNK - 1) // CHUNK):
+        analyze_rows(
+            c * CHUNK,
+            min(count, (c + 1) * CHUNK),
+            configurations,
+            joints,
+            parent,
+            offset,
+            rows,
+            rtol,
+            near_ratio,
+            coefficients,
+            tips,
+            jacobians,
+            matrices,
+            projector,
+            sigma,
+            axes,
+            rank,
+            volume,
+            ee_sigma,
+            tolerance,
+            flags,
+        )
