@@ -17,7 +17,19 @@ SINGULAR, NEAR_SINGULAR, NOT_FINITE = 1, 2, 3
 
 @njit(cache=True, nogil=True)
 def ee_decomposition(ee, rtol, near_ratio, ee_sigma, u, rows, norms):  # pragma: no cover
-    """Jacobi SVD of J_n (m, n) into ``rows = diag(σ) Vᵀ``; returns (τ, flags).
+    """Jacobi SVD of J_n (m, n) into ``rows = diag(σ) Vᵀ``; returns (τ, flags) of
+    :func:`rank_rule`."""
+    m, n = ee.shape
+    for a in range(m):
+        for b in range(n):
+            rows[a, b] = ee[a, b]
+    jacobi_rows(rows, n, u, ee_sigma, norms)
+    return rank_rule(ee_sigma, n, rtol, near_ratio)
+
+
+@njit(cache=True, nogil=True)
+def rank_rule(ee_sigma, n, rtol, near_ratio):  # pragma: no cover
+    """(τ, flags) of the singular values σ (m,) of J_n (m, n), sorted descending.
 
     .. math::
 
@@ -26,11 +38,7 @@ def ee_decomposition(ee, rtol, near_ratio, ee_sigma, u, rows, norms):  # pragma:
     (docs/theory.md §2). ``flags`` is :data:`SINGULAR` where σ_m ≤ τ, :data:`NEAR_SINGULAR`
     where σ_m < ``near_ratio`` · σ_1, else 0.
     """
-    m, n = ee.shape
-    for a in range(m):
-        for b in range(n):
-            rows[a, b] = ee[a, b]
-    jacobi_rows(rows, n, u, ee_sigma, norms)
+    m = ee_sigma.shape[0]
     tolerance = rtol * max(m, n) * ee_sigma[0]
     smallest = ee_sigma[m - 1]
     flags = 0
@@ -167,8 +175,8 @@ def measure(sigma, rank, coefficients, strict):  # pragma: no cover
 
 @njit(cache=True, nogil=True)
 def analysis_scratch(n, m):  # pragma: no cover
-    """Work arrays of :func:`configuration_stage` and :func:`link_ellipsoid` for n joints and
-    m task rows: (chain scratch, U, work, norms, basis, reflectors, betas)."""
+    """Work arrays of the stages of :func:`analyze_rows` for n joints and m task rows: (chain
+    scratch, U, work, norms, basis, reflectors, betas)."""
     return (
         np.empty((n + 2, 18)),
         np.empty((m, m)),
@@ -181,50 +189,33 @@ def analysis_scratch(n, m):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
-def configuration_stage(
-    b,
-    configurations,
-    joints,
-    parent,
-    offset,
-    rows,
-    rtol,
-    near_ratio,
-    tips,
-    jacobians,
-    matrices,
-    projector,
-    sigma,
-    axes,
-    rank,
-    volume,
-    ee_sigma,
-    tolerance,
-    flags,
-    scratch,
+def forward_stage(
+    b, configurations, joints, parent, offset, rows, tips, jacobians, flags, chain_scratch
 ):  # pragma: no cover
-    """Everything of configuration b but its link ellipsoids; returns k (−1: not finite).
-
-    Forward kinematics, the EE decomposition and flags, L_n, ¹M_i = J_i L_n for every link and
-    the orthonormal null basis N in ``scratch[4][:, :k]`` (:func:`null_basis`); link n's
-    ellipsoid ("none" by definition) is written too. A configuration with a non-finite joint
-    value is flagged :data:`NOT_FINITE` and nothing else of its row is written.
-    """
-    n = configurations.shape[1]
-    m = rows.shape[0]
-    chain_scratch, u, work, norms, basis, reflectors, betas = scratch
-    finite = True
-    for j in range(n):
-        finite = finite and math.isfinite(configurations[b, j])
-    if not finite:
-        flags[b] = NOT_FINITE
-        return -1
+    """Tips and Jacobians of configuration b; False (and the flag :data:`NOT_FINITE`, nothing
+    else of its row written) where a joint value is NaN or infinite."""
+    for j in range(configurations.shape[1]):
+        if not math.isfinite(configurations[b, j]):
+            flags[b] = NOT_FINITE
+            return False
     forward_one(
         configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], chain_scratch
     )
+    return True
+
+
+@njit(cache=True, nogil=True)
+def null_space_stage(
+    b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank, volume, ee_sigma,
+    scratch,
+):  # pragma: no cover  # fmt: skip
+    """L_n, ¹M_i = J_i L_n of every link, and the null basis N of configuration b in
+    ``scratch[4][:, :k]`` from its decomposed J_n (``work`` = diag(σ) Vᵀ, ``ee_sigma[b]``, τ);
+    link n's ellipsoid ("none" by definition) is written too. Returns k."""
+    n = jacobians.shape[1]
+    m = jacobians.shape[2]
+    basis, reflectors, betas = scratch[4], scratch[5], scratch[6]
     J = jacobians[b]
-    tol, flag = ee_decomposition(J[n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms)
-    tolerance[b], flags[b] = tol, flag
     P = projector[b]
     projector_from_rows(work, ee_sigma[b], tol, P)
     k = null_basis(work, ee_sigma[b], tol, basis, reflectors, betas)
@@ -278,38 +269,26 @@ def analyze_rows(
         V_i = c_r \\prod_{j \\le r} \\sigma_{ij}
 
     (docs/theory.md §3, §4), one configuration at a time (batches of at least
-    :data:`~.lanes.LANES` go through :func:`~.lanes.analyze_rows`). ¹M_n = J_n L_n is stored
+    :data:`~.lanes.FEWEST` go through :func:`~.lanes.analyze_rows`). ¹M_n = J_n L_n is stored
     but not decomposed (its ellipsoid is "none" by definition). A configuration with a
     non-finite joint value is flagged :data:`NOT_FINITE` and skipped.
     """
     n = configurations.shape[1]
     scratch = analysis_scratch(n, rows.shape[0])
-    _, _, work, norms, basis, _, _ = scratch
+    chain_scratch, u, work, norms, basis, _, _ = scratch
     for b in range(lo, hi):
-        k = configuration_stage(
-            b,
-            configurations,
-            joints,
-            parent,
-            offset,
-            rows,
-            rtol,
-            near_ratio,
-            tips,
-            jacobians,
-            matrices,
-            projector,
-            sigma,
-            axes,
-            rank,
-            volume,
-            ee_sigma,
-            tolerance,
-            flags,
-            scratch,
-        )
-        if k < 0:
+        if not forward_stage(
+            b, configurations, joints, parent, offset, rows, tips, jacobians, flags, chain_scratch
+        ):
             continue
+        tol, flags[b] = ee_decomposition(
+            jacobians[b, n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms
+        )
+        tolerance[b] = tol
+        k = null_space_stage(
+            b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank, volume,
+            ee_sigma, scratch,
+        )  # fmt: skip
         J = jacobians[b]
         for i in range(n - 1):
             rank[b, i] = link_ellipsoid(

@@ -1,14 +1,15 @@
-"""The link ellipsoids of :data:`LANES` configurations at once, lane-last, compiled.
+"""The first analysis of up to :data:`LANES` configurations at once, lane-last, compiled.
 
 The scalar kernels (:mod:`.first`, :mod:`.jacobi`) decompose one small matrix at a time: the
-3 × 4 matrices J_i N of a 7-joint arm leave a core's vector units mostly idle. Here the same
-arithmetic runs on :data:`LANES` configurations side by side, every array's last axis the lane,
-so that each step is one vector instruction over the lanes. Branches become selections: a pair
+3 × 7 J_n and 3 × 4 matrices J_i N of a 7-joint arm leave a core's vector units mostly idle.
+Here the same arithmetic runs on up to :data:`LANES` configurations side by side, every
+array's last axis the lane, so that the compiler turns each inner loop into vector
+instructions over the lanes. Branches become selections: a pair
 that the scalar one-sided Jacobi skips (already orthogonal) gets the rotation c = 1, s = 0 here,
 which leaves its rows, its columns of U and its norms exactly as they were; a sweep loop runs
 until no lane rotates, and a lane that stopped rotating finds the same pairs orthogonal in every
-further sweep. So each lane's singular values, axes and rank are those of
-:func:`~.first.link_ellipsoid`, bit for bit (the tests check it).
+further sweep. So every output of :func:`analyze_rows` is that of the one-at-a-time
+:func:`~.first.analyze_rows`, bit for bit (the tests check it).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from .chain import CHUNK
-from .first import analysis_scratch, configuration_stage, measure
+from .first import analysis_scratch, forward_stage, measure, null_space_stage, rank_rule
 from .jacobi import EPS, MAX_SWEEPS
 
 #: Most configurations decomposed side by side: a chunk of the threaded drivers. Every inner
@@ -79,7 +80,7 @@ def _pair_rotation(gamma, norms, p, q, cosine, sine):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def jacobi_lanes(rows, k, u, sigma, scratch):  # pragma: no cover
+def jacobi_lanes(rows, k, u, sigma, scratch, sort_rows):  # pragma: no cover
     """:func:`~.jacobi.jacobi_rows` of the matrices rows[:, :k, l] (m, k) of every lane l.
 
     .. math::
@@ -90,8 +91,9 @@ def jacobi_lanes(rows, k, u, sigma, scratch):  # pragma: no cover
         |\\gamma| > \\epsilon\\sqrt{\\alpha\\beta} \\\\ (1, 0) & \\text{otherwise} \\end{cases}
 
     (docs/theory.md §3), then the same descending sort, one column of U negated per swap.
-    ``rows`` (m, k, L) is left orthogonalised but unsorted (the link ellipsoids need only σ and
-    U); ``u`` (m, m, L) and ``sigma`` (m, L) receive U and σ; ``scratch`` is the first item of
+    ``rows`` (m, k, L) is left holding diag(σ) Vᵀ, sorted with the same negations where
+    ``sort_rows`` (J_n's decomposition needs V; the link ellipsoids need only σ and U); ``u``
+    (m, m, L) and ``sigma`` (m, L) receive U and σ; ``scratch`` is the first item of
     :func:`lanes_scratch`.
     """
     norms, gamma, cosine, sine, swapped = scratch
@@ -150,6 +152,12 @@ def jacobi_lanes(rows, k, u, sigma, scratch):  # pragma: no cover
                     a, b = u[c, j, lane], u[c, j + 1, lane]
                     u[c, j, lane] = b if swapped[lane] else a
                     u[c, j + 1, lane] = -a if swapped[lane] else b
+            if sort_rows:
+                for c in range(k):
+                    for lane in range(lanes):
+                        a, b = rows[j, c, lane], rows[j + 1, c, lane]
+                        rows[j, c, lane] = b if swapped[lane] else a
+                        rows[j + 1, c, lane] = -a if swapped[lane] else b
 
 
 @njit(cache=True, nogil=True)
@@ -176,49 +184,51 @@ def analyze_rows(
     tolerance,
     flags,
 ):  # pragma: no cover
-    """:func:`~.first.analyze_rows` of configurations lo..hi − 1, :data:`LANES` at a time.
+    """:func:`~.first.analyze_rows` of configurations lo..hi − 1, up to :data:`LANES` at a time.
 
-    Each configuration's own stage (:func:`~.first.configuration_stage`) runs alone; then, link
-    by link, W_i = J_i N of every lane is formed and decomposed by :func:`jacobi_lanes`, padded
-    with zero columns to the largest k of the lanes (zeros add nothing to any sum of the
-    algorithm, so the padding changes no bit). As in :func:`~.first.link_ellipsoid`, a link with
+    Forward kinematics runs one configuration at a time (:func:`~.first.forward_stage`); the
+    J_n of the lanes are decomposed side by side (:func:`jacobi_lanes`); the projector, ¹M_i
+    and the null basis N are formed one at a time (:func:`~.first.null_space_stage`); then,
+    link by link, W_i = J_i N of every lane is formed and decomposed side by side, padded with
+    zero columns to the largest k of the lanes (zeros add nothing to any sum of the algorithm,
+    so the padding changes no bit). As in :func:`~.first.link_ellipsoid`, a link with
     ‖W_i‖_F ≤ τ has rank 0 and U = I.
     """
     n = configurations.shape[1]
     m = rows.shape[0]
     scratch = analysis_scratch(n, m)
-    basis = scratch[4]
+    chain_scratch, _, work, _, basis, _, _ = scratch
     lanes = max(1, min(LANES, hi - lo))
     jacobi, bases, ks, link, product, u, singular, frobenius = lanes_scratch(n, m, lanes)
     for start in range(lo, hi, lanes):
         count = min(lanes, hi - start)
+        for lane in range(lanes):
+            b = start + lane
+            ks[lane] = -1
+            if lane < count and forward_stage(
+                b, configurations, joints, parent, offset, rows, tips, jacobians, flags,
+                chain_scratch,
+            ):  # fmt: skip
+                ks[lane] = 0
+            for a in range(m):  # J_n of every lane, decomposed side by side
+                for c in range(n):
+                    product[a, c, lane] = jacobians[b, n - 1, a, c] if ks[lane] == 0 else 0.0
+        jacobi_lanes(product, n, u, singular, jacobi, True)
         widest = 0
         for lane in range(lanes):
-            k = -1
-            if lane < count:
-                k = configuration_stage(
-                    start + lane,
-                    configurations,
-                    joints,
-                    parent,
-                    offset,
-                    rows,
-                    rtol,
-                    near_ratio,
-                    tips,
-                    jacobians,
-                    matrices,
-                    projector,
-                    sigma,
-                    axes,
-                    rank,
-                    volume,
-                    ee_sigma,
-                    tolerance,
-                    flags,
-                    scratch,
-                )
-            ks[lane] = k
+            b = start + lane
+            if ks[lane] == 0:
+                for a in range(m):
+                    ee_sigma[b, a] = singular[a, lane]
+                    for c in range(n):
+                        work[a, c] = product[a, c, lane]
+                tol, flags[b] = rank_rule(ee_sigma[b], n, rtol, near_ratio)
+                tolerance[b] = tol
+                ks[lane] = null_space_stage(
+                    b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank,
+                    volume, ee_sigma, scratch,
+                )  # fmt: skip
+            k = ks[lane]
             for d in range(n):
                 for c in range(n):
                     bases[d, c, lane] = basis[d, c] if c < k else 0.0
@@ -241,7 +251,7 @@ def analyze_rows(
                             product[a, c, lane] += link[a, d, lane] * bases[d, c, lane]
                     for lane in range(lanes):
                         frobenius[lane] += product[a, c, lane] * product[a, c, lane]
-            jacobi_lanes(product, widest, u, singular, jacobi)
+            jacobi_lanes(product, widest, u, singular, jacobi, False)
             for lane in range(count):
                 b = start + lane
                 if ks[lane] < 0:
