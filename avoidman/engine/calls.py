@@ -95,7 +95,8 @@ def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, o
     return out
 
 
-_single_workspaces: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Per robot: the workspace of single-configuration outputs and the chain's kernel arguments.
+_single_calls: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def analyze_single(robot, configuration: np.ndarray, rtol: float, near_ratio: float, names):
@@ -113,30 +114,22 @@ def analyze_single(robot, configuration: np.ndarray, rtol: float, near_ratio: fl
         and ``flags``: read them from ``outputs``). A set comes back only when no earlier
         result holds any of them (:class:`~avoidman.engine.workspace.Workspace`).
     """
-    chain = packed_chain(robot)
-    workspace = _single_workspaces.get(robot)
-    if workspace is None:
+    call = _single_calls.get(robot)  # one lookup per call: this is a control loop's path
+    if call is None:
+        chain = packed_chain(robot)
         m = chain.rows.size
 
         def make():
             outputs = analysis_outputs(1, robot.n, m)
             rows = {name: outputs[key][0] for name, key in names.items() if outputs[key].ndim > 1}
-            return outputs, rows  # per-row scalars (tolerance, flags) are read by the caller
+            return outputs, rows, tuple(outputs.values())  # scalars are read by the caller
 
-        workspace = _single_workspaces[robot] = Workspace(make)
-    outputs, views = workspace.take()
+        chain_arguments = (chain.joints, chain.parent, chain.offset, chain.rows)
+        call = _single_calls[robot] = (Workspace(make), chain_arguments, chain.coefficients)
+    workspace, chain_arguments, coefficients = call
+    outputs, views, arrays = workspace.take()
     _first.analyze_rows(
-        0,
-        1,
-        configuration,
-        chain.joints,
-        chain.parent,
-        chain.offset,
-        chain.rows,
-        rtol,
-        near_ratio,
-        chain.coefficients,
-        *outputs.values(),
+        0, 1, configuration, *chain_arguments, rtol, near_ratio, coefficients, *arrays
     )
     return outputs, views
 

@@ -24,10 +24,24 @@ _held = 0
 _held_lock = threading.Lock()
 
 
+#: The process environment's own dict on POSIX (bytes to bytes), which ``os.environ`` writes
+#: through: one lookup in it is several times cheaper than ``os.environ.get``, which a control
+#: loop's every ``analyze`` call pays for (a micro-second and more with cold caches).
+_environ_bytes = getattr(os.environ, "_data", None) if os.name == "posix" else None
+_ENGINE_KEY = os.fsencode(ENGINE_VARIABLE)
+
+
+def _environment_value() -> str | None:
+    if type(_environ_bytes) is dict:
+        raw = _environ_bytes.get(_ENGINE_KEY)
+        return None if raw is None else os.fsdecode(raw)
+    return os.environ.get(ENGINE_VARIABLE)  # pragma: no cover (not POSIX)
+
+
 def _requested() -> str:
     if _override:
         return _override[-1]
-    value = os.environ.get(ENGINE_VARIABLE)
+    value = _environment_value()
     if value is None:
         return "auto"
     value = value.strip().lower() or "auto"
