@@ -37,6 +37,7 @@ from .select import _requested, hold_compiled, numba_available, use_engine
 KERNEL_MODULES = (
     "breed",
     "chain",
+    "chain_lanes",
     "first",
     "jacobi",
     "lanes",

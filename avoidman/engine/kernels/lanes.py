@@ -20,7 +20,8 @@ import numpy as np
 from numba import njit, prange
 
 from .chain import CHUNK
-from .first import analysis_scratch, forward_stage, measure, null_space_stage, rank_rule
+from .chain_lanes import forward_lanes, forward_scratch
+from .first import NOT_FINITE, analysis_scratch, measure, null_space_stage, rank_rule
 from .jacobi import EPS, MAX_SWEEPS
 
 #: Most configurations decomposed side by side: a chunk of the threaded drivers. Every inner
@@ -186,8 +187,8 @@ def analyze_rows(
 ):  # pragma: no cover
     """:func:`~.first.analyze_rows` of configurations lo..hi − 1, up to :data:`LANES` at a time.
 
-    Forward kinematics runs one configuration at a time (:func:`~.first.forward_stage`); the
-    J_n of the lanes are decomposed side by side (:func:`jacobi_lanes`); the projector, ¹M_i
+    Forward kinematics (:func:`~.chain_lanes.forward_lanes`) and the decompositions of the
+    lanes' J_n (:func:`jacobi_lanes`) run side by side; the projector, ¹M_i
     and the null basis N are formed one at a time (:func:`~.first.null_space_stage`); then,
     link by link, W_i = J_i N of every lane is formed and decomposed side by side, padded with
     zero columns to the largest k of the lanes (zeros add nothing to any sum of the algorithm,
@@ -197,22 +198,43 @@ def analyze_rows(
     n = configurations.shape[1]
     m = rows.shape[0]
     scratch = analysis_scratch(n, m)
-    chain_scratch, _, work, _, basis, _, _ = scratch
+    _, _, work, _, basis, _, _ = scratch
     lanes = max(1, min(LANES, hi - lo))
     jacobi, bases, ks, link, product, u, singular, frobenius = lanes_scratch(n, m, lanes)
+    chain = forward_scratch(n, lanes)
+    q = np.empty((n, lanes))
+    lane_tips = np.empty((n + 1, 3, lanes))
+    lane_jacobians = np.empty((n, m, n, lanes))
     for start in range(lo, hi, lanes):
         count = min(lanes, hi - start)
         for lane in range(lanes):
             b = start + lane
             ks[lane] = -1
-            if lane < count and forward_stage(
-                b, configurations, joints, parent, offset, rows, tips, jacobians, flags,
-                chain_scratch,
-            ):  # fmt: skip
+            if lane < count:
                 ks[lane] = 0
-            for a in range(m):  # J_n of every lane, decomposed side by side
-                for c in range(n):
-                    product[a, c, lane] = jacobians[b, n - 1, a, c] if ks[lane] == 0 else 0.0
+                for j in range(n):
+                    if not math.isfinite(configurations[b, j]):
+                        ks[lane] = -1
+                        flags[b] = NOT_FINITE  # nothing else of its row is written
+            for j in range(n):
+                q[j, lane] = configurations[b, j] if ks[lane] == 0 else 0.0
+        forward_lanes(q, joints, parent, offset, rows, lane_tips, lane_jacobians, chain)
+        for lane in range(lanes):
+            if ks[lane] == 0:
+                b = start + lane
+                for i in range(n + 1):
+                    for a in range(3):
+                        tips[b, i, a] = lane_tips[i, a, lane]
+                for i in range(n):
+                    for a in range(m):
+                        for d in range(n):
+                            jacobians[b, i, a, d] = lane_jacobians[i, a, d, lane]
+        for a in range(m):  # J_n of every lane, decomposed side by side
+            for c in range(n):
+                for lane in range(lanes):
+                    product[a, c, lane] = (
+                        lane_jacobians[n - 1, a, c, lane] if ks[lane] == 0 else 0.0
+                    )
         jacobi_lanes(product, n, u, singular, jacobi, True)
         widest = 0
         for lane in range(lanes):
@@ -235,11 +257,10 @@ def analyze_rows(
             widest = max(widest, k)
         for i in range(n - 1):
             used = min(parent[i] + 1, n)
-            for lane in range(lanes):
-                b = start + lane
-                for a in range(m):
-                    for d in range(used):
-                        link[a, d, lane] = jacobians[b, i, a, d] if ks[lane] >= 0 else 0.0
+            for a in range(m):
+                for d in range(used):
+                    for lane in range(lanes):
+                        link[a, d, lane] = lane_jacobians[i, a, d, lane] if ks[lane] >= 0 else 0.0
             for lane in range(lanes):
                 frobenius[lane] = 0.0
             for a in range(m):
