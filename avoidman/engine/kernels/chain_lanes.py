@@ -19,26 +19,16 @@ from .chain import AXIS, REVOLUTE, TRANSLATION
 
 @njit(cache=True, nogil=True)
 def forward_scratch(n, lanes):  # pragma: no cover
-    """Work arrays of :func:`forward_lanes`: world rotation, two more rotations (9, L), the
+    """Work arrays of :func:`forward_lanes`: world rotation, three more rotations (9, L), the
     position (3, L) and per joint its origin, axis, rotation and position after it (n, 18, L)."""
     return (
+        np.empty((9, lanes)),
         np.empty((9, lanes)),
         np.empty((9, lanes)),
         np.empty((9, lanes)),
         np.empty((3, lanes)),
         np.empty((n, 18, lanes)),
     )
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _compose_fixed(a, b, out):  # pragma: no cover
-    """out = a · b per lane: a (9, L) per lane, b (9,) the same for all, row-major."""
-    for i in range(3):
-        for j in range(3):
-            for lane in range(a.shape[1]):
-                out[3 * i + j, lane] = (
-                    a[3 * i, lane] * b[j] + a[3 * i + 1, lane] * b[3 + j] + a[3 * i + 2, lane] * b[6 + j]
-                )  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -69,7 +59,7 @@ def forward_lanes(q, joints, parent, offset, rows, tips, jacobians, scratch):  #
     """
     n, lanes = q.shape
     m = rows.shape[0]
-    rotation, temporary, local, position, frames = scratch
+    rotation, temporary, local, placement, position, frames = scratch
     for a in range(9):
         for lane in range(lanes):
             rotation[a, lane] = 1.0 if a % 4 == 0 else 0.0
@@ -84,7 +74,10 @@ def forward_lanes(q, joints, parent, offset, rows, tips, jacobians, scratch):  #
                 position[a, lane] += (
                     rotation[3 * a, lane] * tx + rotation[3 * a + 1, lane] * ty + rotation[3 * a + 2, lane] * tz
                 )  # fmt: skip
-        _compose_fixed(rotation, g[0:9], temporary)
+        for a in range(9):  # the joint's placement, the same in every lane
+            for lane in range(lanes):
+                placement[a, lane] = g[a]
+        _compose(rotation, placement, temporary)
         ax, ay, az = g[AXIS], g[AXIS + 1], g[AXIS + 2]
         s = frames[k]
         for a in range(3):

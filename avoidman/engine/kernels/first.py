@@ -322,17 +322,10 @@ def amsi_one(jacobians, rtol, coefficients, weights, factor, strict, scratch):  
 
 @njit(cache=True, nogil=True)
 def amsi_scratch(n, m):  # pragma: no cover
-    """Work arrays of :func:`amsi_one` for n joints and m task rows."""
-    return (
-        np.empty(m),
-        np.empty((m, m)),
-        np.empty((m, n)),
-        np.empty(m),
-        np.empty((n, n)),
-        np.empty((n, m)),
-        np.empty(m),
-        np.empty(m),
-    )
+    """Work arrays of :func:`amsi_one` for n joints and m task rows: σ(J_n), those of
+    :func:`analysis_scratch` but the chain's, and the link's σ."""
+    _, u, work, norms, basis, reflectors, betas = analysis_scratch(n, m)
+    return (np.empty(m), u, work, norms, basis, reflectors, betas, np.empty(m))
 
 
 @njit(cache=True, nogil=True)
