@@ -168,3 +168,29 @@ def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(name, t
         assert np.sum(flags[:24] == first.NEAR_SINGULAR) >= 4
     for field in results[0]:
         np.testing.assert_array_equal(results[1][field], results[0][field], err_msg=field)
+
+
+@pytest.mark.parametrize("name", ["pa10", "panda", "planar4", "planar7"])
+@pytest.mark.parametrize("strict", [False, True])
+@pytest.mark.parametrize("count", [8, 33, 64, 130])
+def test_side_by_side_amsi_is_the_one_at_a_time_amsi_bit_for_bit(name, strict, count):
+    """¹E of the lanes kernel (batches of 8 and more: the GA's populations, map cells) against
+    :func:`amsi_one` one stack at a time, near-singular stacks and a zero weight included."""
+    from avoidman.engine.kernels import first, lanes
+    from avoidman.engine.pack import unit_ball_volumes
+
+    robot = am.load_robot(name, load_geometry=False)
+    q = robot.random_configurations(count, seed=count)
+    q[: count // 4, 1:] = np.geomspace(1e-1, 1e-13, count // 4)[:, None]  # towards straight
+    _, jacobians = calls.kinematics(robot, q)
+    jacobians = np.ascontiguousarray(jacobians)
+    weights = np.ones(robot.n - 1)
+    weights[1] = 0.0
+    energies = []
+    for kernel in (first.amsi_rows, lanes.amsi_rows):
+        energy = np.full(count, -7.0)
+        kernel(0, count, jacobians, 1e-12, unit_ball_volumes(robot.m), weights, 100.0, strict,
+               energy)  # fmt: skip
+        energies.append(energy)
+    assert np.all(energies[0] >= 0.0)
+    np.testing.assert_array_equal(energies[1], energies[0])

@@ -163,7 +163,9 @@ def amsi(jacobians: np.ndarray, weights, length_unit: float, strict: bool, rtol:
     weights = np.ascontiguousarray(weights, dtype=float)
     factor = 1.0 / length_unit
     arguments = (flat, float(rtol), _coefficients(m), weights, factor, bool(strict), energy)
-    _run(_first.amsi_rows, _first.amsi_parallel, flat.shape[0], *arguments)
+    count = flat.shape[0]
+    rows_kernel = _lanes.amsi_rows if count >= _lanes.FEWEST else _first.amsi_rows
+    _run(rows_kernel, _lanes.amsi_parallel, count, *arguments)
     return energy.reshape(batch)
 
 

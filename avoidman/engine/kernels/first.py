@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from .chain import CHUNK, forward_one
+from .chain import forward_one
 from .jacobi import jacobi_rows
 
 #: Flags of a configuration's EE Jacobian: singular (σ_min ≤ τ) and near-singular; and of a
@@ -336,23 +336,3 @@ def amsi_rows(
     scratch = amsi_scratch(jacobians.shape[1], jacobians.shape[2])
     for b in range(lo, hi):
         energy[b] = amsi_one(jacobians[b], rtol, coefficients, weights, factor, strict, scratch)
-
-
-@njit(cache=True, nogil=True, parallel=True)
-def amsi_parallel(
-    jacobians, rtol, coefficients, weights, factor, strict, energy
-):  # pragma: no cover
-    """:func:`amsi_rows` in chunks of :data:`CHUNK` configurations over numba's threads."""
-    count = jacobians.shape[0]
-    for c in prange((count + CHUNK - 1) // CHUNK):
-        amsi_rows(
-            c * CHUNK,
-            min(count, (c + 1) * CHUNK),
-            jacobians,
-            rtol,
-            coefficients,
-            weights,
-            factor,
-            strict,
-            energy,
-        )

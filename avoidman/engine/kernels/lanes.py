@@ -21,7 +21,15 @@ from numba import njit, prange
 
 from .chain import CHUNK
 from .chain_lanes import forward_lanes, forward_scratch
-from .first import NOT_FINITE, analysis_scratch, measure, null_space_stage, rank_rule
+from .first import (
+    NOT_FINITE,
+    amsi_scratch,
+    analysis_scratch,
+    measure,
+    null_basis,
+    null_space_stage,
+    rank_rule,
+)
 from .jacobi import EPS, MAX_SWEEPS
 
 #: Most configurations decomposed side by side: a chunk of the threaded drivers. Every inner
@@ -162,6 +170,72 @@ def jacobi_lanes(rows, k, u, sigma, scratch, sort_rows):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
+def ee_lanes(lane_jacobians, ks, product, u, singular, jacobi):  # pragma: no cover
+    """J_n of the lanes whose ``ks`` is 0 (the others: zeros) decomposed side by side into
+    ``product`` (m, n, L) = diag(σ) Vᵀ sorted, ``singular`` (m, L) = σ."""
+    n, m = lane_jacobians.shape[0], lane_jacobians.shape[1]
+    lanes = lane_jacobians.shape[3]
+    for a in range(m):
+        for c in range(n):
+            for lane in range(lanes):
+                product[a, c, lane] = lane_jacobians[n - 1, a, c, lane] if ks[lane] == 0 else 0.0
+    jacobi_lanes(product, n, u, singular, jacobi, True)
+
+
+@njit(cache=True, nogil=True)
+def keep_basis(lane, k, basis, bases):  # pragma: no cover
+    """Lane ``lane`` of ``bases`` (n, n, L): the first k columns of ``basis``, zeros after."""
+    n = basis.shape[0]
+    for d in range(n):
+        for c in range(n):
+            bases[d, c, lane] = basis[d, c] if c < k else 0.0
+
+
+@njit(cache=True, nogil=True)
+def link_lanes(
+    lane_jacobians, i, used, ks, bases, widest, link, product, u, singular, frobenius, jacobi
+):  # pragma: no cover
+    """W_i = J_i N of every lane (columns d < ``used`` of J_i; N padded with zero columns to
+    ``widest``) decomposed side by side: σ in ``singular``, U in ``u``, ‖W_i‖²_F in
+    ``frobenius``. The padding adds zeros to every sum of the algorithm: it changes no bit."""
+    m = lane_jacobians.shape[1]
+    lanes = lane_jacobians.shape[3]
+    for a in range(m):
+        for d in range(used):
+            for lane in range(lanes):
+                link[a, d, lane] = lane_jacobians[i, a, d, lane] if ks[lane] >= 0 else 0.0
+    for lane in range(lanes):
+        frobenius[lane] = 0.0
+    for a in range(m):
+        for c in range(widest):
+            for lane in range(lanes):
+                product[a, c, lane] = 0.0
+            for d in range(used):
+                for lane in range(lanes):
+                    product[a, c, lane] += link[a, d, lane] * bases[d, c, lane]
+            for lane in range(lanes):
+                frobenius[lane] += product[a, c, lane] * product[a, c, lane]
+    jacobi_lanes(product, widest, u, singular, jacobi, False)
+
+
+@njit(cache=True, nogil=True)
+def link_semi_axes(lane, tol, singular, frobenius, sigma):  # pragma: no cover
+    """The rank rule of :func:`~.first.link_ellipsoid` on lane ``lane``: σ (m,) into
+    ``sigma`` with zeros at or below τ (all zeros where ‖W_i‖_F ≤ τ); returns the rank and
+    whether W_i was decomposed."""
+    decomposed = math.sqrt(frobenius[lane]) > tol
+    found = 0
+    for a in range(sigma.shape[0]):
+        value = singular[a, lane] if decomposed else 0.0
+        if value > tol:
+            found += 1
+        else:
+            value = 0.0
+        sigma[a] = value
+    return found, decomposed
+
+
+@njit(cache=True, nogil=True)
 def analyze_rows(
     lo,
     hi,
@@ -229,13 +303,7 @@ def analyze_rows(
                     for a in range(m):
                         for d in range(n):
                             jacobians[b, i, a, d] = lane_jacobians[i, a, d, lane]
-        for a in range(m):  # J_n of every lane, decomposed side by side
-            for c in range(n):
-                for lane in range(lanes):
-                    product[a, c, lane] = (
-                        lane_jacobians[n - 1, a, c, lane] if ks[lane] == 0 else 0.0
-                    )
-        jacobi_lanes(product, n, u, singular, jacobi, True)
+        ee_lanes(lane_jacobians, ks, product, u, singular, jacobi)
         widest = 0
         for lane in range(lanes):
             b = start + lane
@@ -250,43 +318,22 @@ def analyze_rows(
                     b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank,
                     volume, ee_sigma, scratch,
                 )  # fmt: skip
-            k = ks[lane]
-            for d in range(n):
-                for c in range(n):
-                    bases[d, c, lane] = basis[d, c] if c < k else 0.0
-            widest = max(widest, k)
+            keep_basis(lane, ks[lane], basis, bases)
+            widest = max(widest, ks[lane])
         for i in range(n - 1):
             used = min(parent[i] + 1, n)
-            for a in range(m):
-                for d in range(used):
-                    for lane in range(lanes):
-                        link[a, d, lane] = lane_jacobians[i, a, d, lane] if ks[lane] >= 0 else 0.0
-            for lane in range(lanes):
-                frobenius[lane] = 0.0
-            for a in range(m):
-                for c in range(widest):
-                    for lane in range(lanes):
-                        product[a, c, lane] = 0.0
-                    for d in range(used):
-                        for lane in range(lanes):
-                            product[a, c, lane] += link[a, d, lane] * bases[d, c, lane]
-                    for lane in range(lanes):
-                        frobenius[lane] += product[a, c, lane] * product[a, c, lane]
-            jacobi_lanes(product, widest, u, singular, jacobi, False)
+            link_lanes(
+                lane_jacobians, i, used, ks, bases, widest, link, product, u, singular, frobenius,
+                jacobi,
+            )  # fmt: skip
             for lane in range(count):
                 b = start + lane
                 if ks[lane] < 0:
                     continue
-                tol = tolerance[b]
-                decomposed = math.sqrt(frobenius[lane]) > tol
-                found = 0
+                found, decomposed = link_semi_axes(
+                    lane, tolerance[b], singular, frobenius, sigma[b, i]
+                )
                 for a in range(m):
-                    value = singular[a, lane] if decomposed else 0.0
-                    if value > tol:
-                        found += 1
-                    else:
-                        value = 0.0
-                    sigma[b, i, a] = value
                     for c in range(m):
                         identity = 1.0 if a == c else 0.0
                         axes[b, i, a, c] = u[a, c, lane] if decomposed else identity
@@ -342,4 +389,97 @@ def analyze_parallel(
             ee_sigma,
             tolerance,
             flags,
+        )
+
+
+@njit(cache=True, nogil=True)
+def amsi_lanes(
+    lane_jacobians, ks, rtol, coefficients, weights, factor, strict, energy, scratch, lanes_work
+):  # pragma: no cover
+    """¹E = Σ_{i<n} a_i V_i (docs/theory.md §4) of the Jacobian stacks (n, m, n, L) of the lanes
+    whose ``ks`` is 0, into ``energy`` (L,), as :func:`~.first.amsi_one` bit for bit.
+
+    ``scratch``: :func:`~.first.amsi_scratch`; ``lanes_work``: :func:`lanes_scratch`.
+    """
+    n, m = lane_jacobians.shape[0], lane_jacobians.shape[1]
+    lanes = lane_jacobians.shape[3]
+    ee_sigma, _, work, _, basis, reflectors, betas, sigma = scratch
+    jacobi, bases, _, link, product, u, singular, frobenius = lanes_work
+    ee_lanes(lane_jacobians, ks, product, u, singular, jacobi)
+    widest = 0
+    kept = np.empty(lanes)
+    for lane in range(lanes):
+        energy[lane] = 0.0
+        if ks[lane] == 0:
+            for a in range(m):
+                ee_sigma[a] = singular[a, lane]
+                for c in range(n):
+                    work[a, c] = product[a, c, lane]
+            kept[lane], _ = rank_rule(ee_sigma, n, rtol, 0.0)
+            ks[lane] = null_basis(work, ee_sigma, kept[lane], basis, reflectors, betas)
+        keep_basis(lane, ks[lane], basis, bases)
+        widest = max(widest, ks[lane])
+    for i in range(n - 1):
+        if weights[i] == 0.0:
+            continue
+        link_lanes(
+            lane_jacobians, i, n, ks, bases, widest, link, product, u, singular, frobenius, jacobi
+        )
+        for lane in range(lanes):
+            if ks[lane] < 0:
+                continue
+            rank, _ = link_semi_axes(lane, kept[lane], singular, frobenius, sigma)
+            for a in range(m):
+                sigma[a] *= factor
+            energy[lane] += weights[i] * measure(sigma, rank, coefficients, strict)
+
+
+@njit(cache=True, nogil=True)
+def amsi_rows(
+    lo, hi, jacobians, rtol, coefficients, weights, factor, strict, energy
+):  # pragma: no cover
+    """:func:`~.first.amsi_rows` of the Jacobian stacks lo..hi − 1 of (B, n, m, n), up to
+    :data:`LANES` side by side (:func:`amsi_lanes`)."""
+    n, m = jacobians.shape[1], jacobians.shape[2]
+    lanes = max(1, min(LANES, hi - lo))
+    scratch = amsi_scratch(n, m)
+    lanes_work = lanes_scratch(n, m, lanes)
+    ks = lanes_work[2]
+    lane_jacobians = np.empty((n, m, n, lanes))
+    lane_energy = np.empty(lanes)
+    for start in range(lo, hi, lanes):
+        count = min(lanes, hi - start)
+        for lane in range(lanes):
+            ks[lane] = 0 if lane < count else -1
+            for i in range(n):
+                for a in range(m):
+                    for d in range(n):
+                        lane_jacobians[i, a, d, lane] = (
+                            jacobians[start + lane, i, a, d] if lane < count else 0.0
+                        )
+        amsi_lanes(
+            lane_jacobians, ks, rtol, coefficients, weights, factor, strict, lane_energy,
+            scratch, lanes_work,
+        )  # fmt: skip
+        for lane in range(count):
+            energy[start + lane] = lane_energy[lane]
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def amsi_parallel(
+    jacobians, rtol, coefficients, weights, factor, strict, energy
+):  # pragma: no cover
+    """:func:`amsi_rows` in chunks of :data:`~.chain.CHUNK` stacks over numba's threads."""
+    count = jacobians.shape[0]
+    for c in prange((count + CHUNK - 1) // CHUNK):
+        amsi_rows(
+            c * CHUNK,
+            min(count, (c + 1) * CHUNK),
+            jacobians,
+            rtol,
+            coefficients,
+            weights,
+            factor,
+            strict,
+            energy,
         )

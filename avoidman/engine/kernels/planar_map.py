@@ -8,7 +8,8 @@ import numpy as np
 from numba import njit, prange
 
 from .chain import CHUNK
-from .first import amsi_one, amsi_scratch
+from .first import amsi_scratch
+from .lanes import LANES, amsi_lanes, lanes_scratch
 from .potential import links_between, potential_one
 
 
@@ -95,41 +96,65 @@ def map_rows(
 ):  # pragma: no cover
     """Cells lo..hi − 1 of ``grid`` (C, n − 2): reachability, ¹E, U (the sample sum and the
     links' collision term, as :func:`~avoidman.engine.kernels.potential.potential_rows`) and
-    k_e ¹E + k_u U.
+    k_e ¹E + k_u U; ¹E of up to :data:`~.lanes.LANES` cells side by side
+    (:func:`~.lanes.amsi_lanes`, bit for bit :func:`~.first.amsi_one`).
 
     ``scene`` is the tuple (t, kinds, bounds, starts, data, boundaries, table, margin) of a
     packed scene with at least one object, or has no objects for ¹E alone (U = 0).
     """
     n = lengths.shape[0]
-    chain = np.empty((n + 1, 2))
+    lanes = max(1, min(LANES, hi - lo))
+    chains = np.empty((lanes, n + 1, 2))
     jacobians = np.empty((n, 2, n))
+    lane_jacobians = np.empty((n, 2, n, lanes))
+    lane_energy = np.empty(lanes)
     tips = np.empty((n + 1, 3))
     scratch = amsi_scratch(n, 2)
+    lanes_work = lanes_scratch(n, 2, lanes)
+    ks = lanes_work[2]
     t, kinds, bounds, starts, data, boundaries, table, margin = scene
     points = n * t.shape[0]
     work = np.empty((5, points))
     winding = np.empty(points, dtype=np.int64)
-    for c in range(lo, hi):
-        ok[c] = cell(grid[c], lengths, relative, branch, chain)
-        if not ok[c]:
-            continue
-        planar_jacobians(chain, jacobians)
-        e = amsi_one(jacobians, rtol, coefficients, weights, factor, strict, scratch)
-        u = 0.0
-        if kinds.shape[0]:
-            for p in range(n + 1):
-                tips[p, 0] = chain[p, 0] + base[0]
-                tips[p, 1] = chain[p, 1] + base[1]
-                tips[p, 2] = base[2]
-            u = potential_one(
-                tips, t, kinds, bounds, starts, data, boundaries, table, margin, work, winding
-            )
-            hits = links_between(tips, t.shape[0], work[3], kinds, bounds, starts, data)
-            if hits:
-                u += table[0] * hits
-        energy[c] = e
-        potential[c] = u
-        values[c] = ke * e + ku * u
+    for start in range(lo, hi, lanes):
+        count = min(lanes, hi - start)
+        for lane in range(lanes):  # each cell's arm and Jacobians, then ¹E side by side
+            ks[lane] = -1
+            if lane < count:
+                c = start + lane
+                ok[c] = cell(grid[c], lengths, relative, branch, chains[lane])
+                if ok[c]:
+                    ks[lane] = 0
+                    planar_jacobians(chains[lane], jacobians)
+            for i in range(n):
+                for a in range(2):
+                    for d in range(n):
+                        lane_jacobians[i, a, d, lane] = jacobians[i, a, d] if ks[lane] == 0 else 0.0
+        amsi_lanes(
+            lane_jacobians, ks, rtol, coefficients, weights, factor, strict, lane_energy, scratch,
+            lanes_work,
+        )  # fmt: skip
+        for lane in range(count):
+            c = start + lane
+            if not ok[c]:
+                continue
+            e = lane_energy[lane]
+            u = 0.0
+            if kinds.shape[0]:
+                chain = chains[lane]
+                for p in range(n + 1):
+                    tips[p, 0] = chain[p, 0] + base[0]
+                    tips[p, 1] = chain[p, 1] + base[1]
+                    tips[p, 2] = base[2]
+                u = potential_one(
+                    tips, t, kinds, bounds, starts, data, boundaries, table, margin, work, winding
+                )
+                hits = links_between(tips, t.shape[0], work[3], kinds, bounds, starts, data)
+                if hits:
+                    u += table[0] * hits
+            energy[c] = e
+            potential[c] = u
+            values[c] = ke * e + ku * u
 
 
 @njit(cache=True, nogil=True, parallel=True)
