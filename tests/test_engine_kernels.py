@@ -141,15 +141,27 @@ def _lanes_cases(robot, seed):
     return np.ascontiguousarray(np.concatenate([near, bad, q]))
 
 
-@pytest.mark.parametrize(("name", "task"), [("pa10", None), ("pa10", "full"), ("panda", None)])
+@pytest.mark.parametrize(
+    ("name", "task"), [("pa10", None), ("pa10", "full"), ("panda", None), ("mixed", None)]
+)
 @pytest.mark.parametrize("count", [8, 9, 63, 64, 65, 116])
-def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(name, task, count):
+def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(
+    name, task, count, tmp_path
+):
     """The lanes kernel (batches of 8 and more) against the kernel of single configurations,
-    on every output array, for batches that fill, overfill and underfill the lanes."""
+    on every output array, for batches that fill, overfill and underfill the lanes; "mixed" is
+    a chain of revolute and prismatic joints on unaligned axes (tests/test_engine_dispatch.py)."""
+    from test_engine_dispatch import MIXED_URDF
+
     from avoidman.engine.kernels import first, lanes
     from avoidman.engine.pack import packed_chain
 
-    robot = am.load_robot(name, task=task, load_geometry=False)
+    if name == "mixed":
+        (tmp_path / "mixed.urdf").write_text(MIXED_URDF)
+        name = tmp_path / "mixed.urdf"
+        robot = am.load_robot(name, ee_frame="tool", task=task, load_geometry=False)
+    else:
+        robot = am.load_robot(name, task=task, load_geometry=False)
     chain = packed_chain(robot)
     q = _lanes_cases(robot, seed=count)
     q = np.ascontiguousarray(q[:count])
