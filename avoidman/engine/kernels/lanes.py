@@ -304,7 +304,7 @@ def analyze_rows(
                         for d in range(n):
                             jacobians[b, i, a, d] = lane_jacobians[i, a, d, lane]
         ee_lanes(lane_jacobians, ks, product, u, singular, jacobi)
-        widest = 0
+        widest = np.int64(0)  # not the literal 0: one compilation of the callees
         for lane in range(lanes):
             b = start + lane
             if ks[lane] == 0:
@@ -406,7 +406,7 @@ def amsi_lanes(
     ee_sigma, _, work, _, basis, reflectors, betas, sigma = scratch
     jacobi, bases, _, link, product, u, singular, frobenius = lanes_work
     ee_lanes(lane_jacobians, ks, product, u, singular, jacobi)
-    widest = 0
+    widest = np.int64(0)  # not the literal 0: one compilation of the callees
     kept = np.empty(lanes)
     for lane in range(lanes):
         energy[lane] = 0.0
