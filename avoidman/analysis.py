@@ -330,7 +330,8 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    check_robot(robot).require_redundant()
+    if not (type(robot) is Robot and robot.m < robot.n):  # (a control loop's calls skip two)
+        check_robot(robot).require_redundant()
     if _plain_configuration(q, robot.n) and engine.compiled():
         return _compiled_single(robot, q, rtol, out)
     q = robot.check_q(q)

@@ -51,3 +51,27 @@ def test_asking_for_numba_without_it_says_how_to_get_it(monkeypatch):
         engine.active_engine()
     monkeypatch.setenv(engine.ENGINE_VARIABLE, "auto")
     assert engine.active_engine() == "numpy"
+
+
+@pytest.mark.parametrize("value", [None, "auto", "numpy", "numba"])
+@pytest.mark.parametrize("held", [False, True])
+@pytest.mark.parametrize("override", [None, "numpy", "auto"])
+def test_compiled_says_what_active_engine_says(monkeypatch, value, held, override):
+    """compiled()'s shortcut (no variable, no use_engine block) against the full rule."""
+    from contextlib import nullcontext
+
+    from avoidman.engine import select
+
+    if value is None:
+        monkeypatch.delenv(engine.ENGINE_VARIABLE, raising=False)
+    else:
+        monkeypatch.setenv(engine.ENGINE_VARIABLE, value)
+    if value == "numba" and not engine.numba_available():
+        pytest.skip("numba is not installed")
+    select.hold_compiled(held)
+    try:
+        with engine.use_engine(override) if override else nullcontext():
+            assert engine.compiled() == (engine.active_engine() == "numba")
+    finally:
+        if held:
+            select.hold_compiled(False)

@@ -84,7 +84,12 @@ def active_engine() -> str:
 
 
 def compiled() -> bool:
-    """Whether the compiled engine is in force (see :func:`active_engine`)."""
+    """Whether the compiled engine is in force (see :func:`active_engine`).
+
+    The common case, no :func:`use_engine` block and no ``AVOIDMAN_ENGINE``, is answered
+    without the calls of :func:`active_engine` (every ``analyze`` of a control loop asks)."""
+    if not _override and type(_environ_bytes) is dict and _ENGINE_KEY not in _environ_bytes:
+        return not _held and numba_available()
     return active_engine() == "numba"
 
 
