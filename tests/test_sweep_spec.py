@@ -62,6 +62,11 @@ def test_bundled_specs_load():
     assert study.indices == tuple(range(100)) and study.seeds == (0,)
     assert [s.name for s in study.settings][:4] == ["none", "single", "multiple", "planning"]
     assert load_spec("sensitivity").seeds != (0,)
+    for name in available_specs():  # every bundled spec is valid, and not on an evaluation seed
+        spec = load_spec(name)
+        assert spec.settings, name
+        if name.endswith("_development"):
+            assert 0 not in spec.seeds, name
 
 
 @pytest.mark.parametrize(
