@@ -189,15 +189,23 @@ def analysis_scratch(n, m):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
-def forward_stage(
-    b, configurations, joints, parent, offset, rows, tips, jacobians, flags, chain_scratch
-):  # pragma: no cover
-    """Tips and Jacobians of configuration b; False (and the flag :data:`NOT_FINITE`, nothing
-    else of its row written) where a joint value is NaN or infinite."""
+def finite_or_flagged(b, configurations, flags):  # pragma: no cover
+    """Whether every joint value of configuration b is finite; where one is NaN or infinite,
+    the row is flagged :data:`NOT_FINITE` (and nothing else of it is to be written)."""
     for j in range(configurations.shape[1]):
         if not math.isfinite(configurations[b, j]):
             flags[b] = NOT_FINITE
             return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def forward_stage(
+    b, configurations, joints, parent, offset, rows, tips, jacobians, flags, chain_scratch
+):  # pragma: no cover
+    """Tips and Jacobians of configuration b; False where :func:`finite_or_flagged` is."""
+    if not finite_or_flagged(b, configurations, flags):
+        return False
     forward_one(
         configurations[b], joints, parent, offset, rows, tips[b], jacobians[b], chain_scratch
     )

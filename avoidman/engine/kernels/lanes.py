@@ -22,9 +22,9 @@ from numba import njit, prange
 from .chain import CHUNK
 from .chain_lanes import forward_lanes, forward_scratch
 from .first import (
-    NOT_FINITE,
     amsi_scratch,
     analysis_scratch,
+    finite_or_flagged,
     measure,
     null_basis,
     null_space_stage,
@@ -44,8 +44,9 @@ FEWEST = 8
 
 @njit(cache=True, nogil=True)
 def lanes_scratch(n, m, lanes):  # pragma: no cover
-    """Work arrays of :func:`jacobi_lanes` and :func:`analyze_rows`: (norms, γ, c, s, swapped)
-    for the Jacobi, then per lane the null basis, k, the link's J_i, J_i N, U, σ and ‖J_i N‖²_F."""
+    """Work arrays of :func:`jacobi_lanes`, :func:`analyze_rows` and :func:`amsi_lanes`: (norms,
+    γ, c, s, swapped) for the Jacobi, then per lane the null basis, k, the link's J_i, J_i N, U,
+    σ, ‖J_i N‖²_F and τ."""
     return (
         (
             np.empty((m, lanes)),
@@ -60,6 +61,7 @@ def lanes_scratch(n, m, lanes):  # pragma: no cover
         np.zeros((m, n, lanes)),
         np.empty((m, m, lanes)),
         np.empty((m, lanes)),
+        np.empty(lanes),
         np.empty(lanes),
     )
 
@@ -274,7 +276,7 @@ def analyze_rows(
     scratch = analysis_scratch(n, m)
     _, _, work, _, basis, _, _ = scratch
     lanes = max(1, min(LANES, hi - lo))
-    jacobi, bases, ks, link, product, u, singular, frobenius = lanes_scratch(n, m, lanes)
+    jacobi, bases, ks, link, product, u, singular, frobenius, _ = lanes_scratch(n, m, lanes)
     chain = forward_scratch(n, lanes)
     q = np.empty((n, lanes))
     lane_tips = np.empty((n + 1, 3, lanes))
@@ -283,13 +285,8 @@ def analyze_rows(
         count = min(lanes, hi - start)
         for lane in range(lanes):
             b = start + lane
-            ks[lane] = -1
-            if lane < count:
-                ks[lane] = 0
-                for j in range(n):
-                    if not math.isfinite(configurations[b, j]):
-                        ks[lane] = -1
-                        flags[b] = NOT_FINITE  # nothing else of its row is written
+            valid = lane < count and finite_or_flagged(b, configurations, flags)
+            ks[lane] = 0 if valid else -1
             for j in range(n):
                 q[j, lane] = configurations[b, j] if ks[lane] == 0 else 0.0
         forward_lanes(q, joints, parent, offset, rows, lane_tips, lane_jacobians, chain)
@@ -404,10 +401,9 @@ def amsi_lanes(
     n, m = lane_jacobians.shape[0], lane_jacobians.shape[1]
     lanes = lane_jacobians.shape[3]
     ee_sigma, _, work, _, basis, reflectors, betas, sigma = scratch
-    jacobi, bases, _, link, product, u, singular, frobenius = lanes_work
+    jacobi, bases, _, link, product, u, singular, frobenius, kept = lanes_work
     ee_lanes(lane_jacobians, ks, product, u, singular, jacobi)
     widest = np.int64(0)  # not the literal 0: one compilation of the callees
-    kept = np.empty(lanes)
     for lane in range(lanes):
         energy[lane] = 0.0
         if ks[lane] == 0:
