@@ -55,6 +55,12 @@ def _run(rows, parallel, count: int, *arguments) -> None:
         rows(0, count, *arguments)
 
 
+def _rows_kernel(one_at_a_time, side_by_side, count: int):
+    """The rows kernel for a batch of ``count``: side by side (:mod:`.kernels.lanes`, bit for
+    bit the same results) from :data:`~.kernels.lanes.FEWEST` rows on, else one at a time."""
+    return side_by_side if count >= _lanes.FEWEST else one_at_a_time
+
+
 def analysis_outputs(count: int, n: int, m: int) -> dict[str, np.ndarray]:
     """Fresh output arrays of the analysis of ``count`` configurations."""
     return {name: np.empty((count, *shape(n, m)), dtype) for name, shape, dtype in ANALYSIS_FIELDS}
@@ -76,10 +82,8 @@ def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, o
     count, n = configurations.shape
     if out is None:
         out = analysis_outputs(count, n, chain.rows.size)
-    # a batch decomposes its link matrices side by side (bit for bit the same)
-    rows_kernel = _lanes.analyze_rows if count >= _lanes.FEWEST else _first.analyze_rows
     _run(
-        rows_kernel,
+        _rows_kernel(_first.analyze_rows, _lanes.analyze_rows, count),
         _lanes.analyze_parallel,
         count,
         configurations,
@@ -164,8 +168,8 @@ def amsi(jacobians: np.ndarray, weights, length_unit: float, strict: bool, rtol:
     factor = 1.0 / length_unit
     arguments = (flat, float(rtol), _coefficients(m), weights, factor, bool(strict), energy)
     count = flat.shape[0]
-    rows_kernel = _lanes.amsi_rows if count >= _lanes.FEWEST else _first.amsi_rows
-    _run(rows_kernel, _lanes.amsi_parallel, count, *arguments)
+    rows = _rows_kernel(_first.amsi_rows, _lanes.amsi_rows, count)
+    _run(rows, _lanes.amsi_parallel, count, *arguments)
     return energy.reshape(batch)
 
 
