@@ -180,13 +180,15 @@ def _warn_if_singular(stage: ns.AvoidanceStage) -> None:
         _singularity_warning(int(singular.sum()), int(near.sum()), singular.size)
 
 
-def _singularity_warning(singular: int, near: int, total: int) -> None:
+def _singularity_warning(singular: int, near: int, total: int, stacklevel: int = 4) -> None:
+    """Warn of singular and near-singular EE Jacobians; ``stacklevel`` 4 names the caller of a
+    public function that called the caller of this one."""
     warnings.warn(
         f"end-effector Jacobian singular in {singular} and near-singular "
         f"(σ_min/σ_max < {ns.NEAR_SINGULAR_RATIO:g}) in {near} of {total} "
         "configuration(s): the null-space projector is ill-conditioned there",
         SingularityWarning,
-        stacklevel=4,
+        stacklevel=stacklevel,
     )
 
 
@@ -202,6 +204,15 @@ _COMPILED_FIELDS = {
     "volume": "volume",
     "ee_singular_values": "ee_sigma",
     "tolerance": "tolerance",
+}
+
+
+#: The fields of a single compiled result (:func:`avoidman.engine.calls.analyze_single`):
+#: output names, and the slots set per call.
+_SINGLE_FIELDS = {
+    **{name: key for name, key in _COMPILED_FIELDS.items() if name != "tolerance"},
+    **dict.fromkeys(("robot", "rtol", "tolerance")),
+    "done": (),
 }
 
 
@@ -257,19 +268,12 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
 _FLOAT = np.dtype(np.float64)
 
 
-def _plain_configuration(q, n: int) -> bool:
-    """Whether ``q`` is one float64 configuration (n,) that needs no conversion (the lean
-    path, whose kernel flags a non-finite value; anything else goes through the full checks
-    and their messages)."""
-    return type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (n,)
-
-
 def _check_flag(robot: Robot, q: np.ndarray, flag: int, not_finite: int) -> None:
     """Raise for a non-finite configuration, warn for a (near-)singular one."""
     if flag:
         if flag == not_finite:
             robot.check_q(q)  # raises, naming the entry
-        _singularity_warning(int(flag == 1), int(flag != 1), 1)
+        _singularity_warning(int(flag == 1), int(flag != 1), 1, 5)
 
 
 def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> AvoidanceAnalysis:
@@ -277,28 +281,29 @@ def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidance
     :class:`avoidman.engine.workspace.Workspace`), or into ``out``'s."""
     if rtol is not ns.DEFAULT_RTOL:
         rtol = ns.check_rtol(rtol)
-    row = q.reshape(1, robot.n) if q.flags.c_contiguous else q.reshape(1, robot.n).copy()
     kernels = engine.dispatch.kernels()
     if out is not None:
         out = _check_out(out, robot, q)
         if "_buffers" not in out.__dict__:  # an analysis of the numpy engine
             return _compiled_analysis(robot, robot.check_q(q), rtol, out)
         outputs = out.__dict__["_buffers"]
+        row = q.reshape(1, robot.n) if q.flags.c_contiguous else q.reshape(1, robot.n).copy()
         kernels.analyze(robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, outputs)
         _check_flag(robot, q, outputs["flags"][0], kernels.NOT_FINITE)
         np.copyto(out.q, q)
         out.rtol = rtol
         out.tolerance = outputs["tolerance"][0]
         return out
-    outputs, views = kernels.analyze_single(
-        robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, _COMPILED_FIELDS
+    fields, flag, tolerance = kernels.analyze_single(
+        robot, q, float(rtol), ns.NEAR_SINGULAR_RATIO, _SINGLE_FIELDS
     )
-    _check_flag(robot, q, outputs["flags"][0], kernels.NOT_FINITE)
+    if flag:
+        _check_flag(robot, q, flag, kernels.NOT_FINITE)
+    fields["robot"] = robot
+    fields["rtol"] = rtol
+    fields["tolerance"] = tolerance
     result = object.__new__(AvoidanceAnalysis)  # the dataclass's __init__ only sets fields
-    fields = result.__dict__
-    fields.update(views)
-    fields.update(robot=robot, q=q.copy(), rtol=rtol, tolerance=outputs["tolerance"][0], done=())
-    fields["_buffers"] = outputs
+    result.__dict__ = fields
     return result
 
 
@@ -332,8 +337,8 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     """
     if not (type(robot) is Robot and robot.m < robot.n):  # (a control loop's calls skip two)
         check_robot(robot).require_redundant()
-    if _plain_configuration(q, robot.n) and engine.compiled():
-        return _compiled_single(robot, q, rtol, out)
+    if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and engine.compiled():
+        return _compiled_single(robot, q, rtol, out)  # (the lean path: its kernel flags NaN)
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:

@@ -287,10 +287,20 @@ def test_kind_strings_are_built_only_when_read():
 
 
 def test_singularity_warning_is_the_same_on_both_engines():
+    """The same message, and it names the line that called ``analyze`` (this file), for one
+    configuration, for a batch and for ``out=``."""
     arm = robot("planar4")
+    straight = np.zeros(4)
     for name in ("numpy", "numba"):
-        with engine.use_engine(name), pytest.warns(am.SingularityWarning, match="singular in 1"):
-            am.analyze(arm, np.zeros(4))
+        with engine.use_engine(name):
+            for q in (straight, np.stack([straight, straight + 0.3])):
+                with pytest.warns(am.SingularityWarning, match="singular in 1") as caught:
+                    am.analyze(arm, q)
+                assert caught[0].filename == __file__
+            previous = am.analyze(arm, straight + 0.3)
+            with pytest.warns(am.SingularityWarning) as caught:
+                am.analyze(arm, straight, out=previous)
+            assert caught[0].filename == __file__
         with engine.use_engine(name), pytest.raises(ValueError, match="rtol"):
             am.analyze(arm, np.zeros(4), rtol=-1.0)
 

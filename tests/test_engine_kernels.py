@@ -141,6 +141,15 @@ def _lanes_cases(robot, seed):
     return np.ascontiguousarray(np.concatenate([near, bad, q]))
 
 
+def _test_robot(name, task, tmp_path):
+    from test_engine_dispatch import MIXED_URDF
+
+    if name == "mixed":
+        (tmp_path / "mixed.urdf").write_text(MIXED_URDF)
+        return am.load_robot(tmp_path / "mixed.urdf", ee_frame="tool", load_geometry=False)
+    return am.load_robot(name, task=task, load_geometry=False)
+
+
 @pytest.mark.parametrize(
     ("name", "task"), [("pa10", None), ("pa10", "full"), ("panda", None), ("mixed", None)]
 )
@@ -151,17 +160,10 @@ def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(
     """The lanes kernel (batches of 8 and more) against the kernel of single configurations,
     on every output array, for batches that fill, overfill and underfill the lanes; "mixed" is
     a chain of revolute and prismatic joints on unaligned axes (tests/test_engine_dispatch.py)."""
-    from test_engine_dispatch import MIXED_URDF
-
     from avoidman.engine.kernels import first, lanes
     from avoidman.engine.pack import packed_chain
 
-    if name == "mixed":
-        (tmp_path / "mixed.urdf").write_text(MIXED_URDF)
-        name = tmp_path / "mixed.urdf"
-        robot = am.load_robot(name, ee_frame="tool", task=task, load_geometry=False)
-    else:
-        robot = am.load_robot(name, task=task, load_geometry=False)
+    robot = _test_robot(name, task, tmp_path)
     chain = packed_chain(robot)
     q = _lanes_cases(robot, seed=count)
     q = np.ascontiguousarray(q[:count])
@@ -175,11 +177,45 @@ def test_the_side_by_side_kernel_is_the_one_at_a_time_kernel_bit_for_bit(
         results.append(out)
     flags = results[0]["flags"]
     assert np.any(flags == calls.NOT_FINITE) == (count > 24)
-    if name == "pa10" and task is None and count > 24:  # near-singular rows are flagged
+    if robot.name == "pa10" and task is None and count > 24:  # near-singular rows are flagged
         assert np.sum(flags[:24] == first.SINGULAR) >= 2
         assert np.sum(flags[:24] == first.NEAR_SINGULAR) >= 4
     for field in results[0]:
         np.testing.assert_array_equal(results[1][field], results[0][field], err_msg=field)
+
+
+@pytest.mark.parametrize(
+    ("name", "task"),
+    [("pa10", None), ("pa10", "full"), ("panda", None), ("planar4", None), ("mixed", None)],
+)
+def test_the_five_argument_kernel_of_one_configuration_is_the_rows_kernel_bit_for_bit(
+    name, task, tmp_path
+):
+    """``analyze_one`` (everything in two flat buffers, laid out by ``calls.SingleBuffers``)
+    against ``analyze_rows`` on each configuration of the near-singular, non-finite and random
+    cases: every output, and the configuration row it copies."""
+    from avoidman.engine.kernels import first
+    from avoidman.engine.pack import packed_chain
+
+    robot = _test_robot(name, task, tmp_path)
+    chain = packed_chain(robot)
+    buffers = calls.SingleBuffers(chain)
+    assert buffers.outputs.keys() == {key for key, _, _ in calls.ANALYSIS_FIELDS}
+    q = _lanes_cases(robot, seed=5)
+    out = calls.analysis_outputs(len(q), robot.n, chain.rows.size)
+    first.analyze_rows(0, len(q), q, chain.joints, chain.parent, chain.offset, chain.rows,
+                       1e-12, 1e-6, chain.coefficients, *out.values())  # fmt: skip
+    for b in range(len(q)):
+        for array in buffers.outputs.values():
+            array.fill(-7)
+        flag = first.analyze_one(q[b], 1e-12, 1e-6, buffers.floats, buffers.ints)
+        assert flag == out["flags"][b] == buffers.outputs["flags"][0]
+        np.testing.assert_array_equal(buffers.configuration[0], q[b])
+        if flag == calls.NOT_FINITE:
+            continue
+        for field, array in buffers.outputs.items():
+            np.testing.assert_array_equal(array[0], out[field][b], err_msg=f"{field}, row {b}")
+    assert np.sum(out["flags"] == calls.NOT_FINITE) == 2
 
 
 @pytest.mark.parametrize("name", ["pa10", "panda", "planar4", "planar7"])

@@ -15,8 +15,10 @@ pytestmark = pytest.mark.skipif(not engine.numba_available(), reason="numba is n
 
 
 def _make():
-    arrays = {"a": np.zeros(3), "b": np.zeros((2, 2))}
-    return arrays, {"row": arrays["b"][0]}
+    buffer = np.zeros(7)
+    arrays = {"a": buffer[:3], "b": buffer[3:].reshape(2, 2)}
+    row = arrays["b"][0]
+    return (arrays, {"row": row}), (*arrays.values(), row, buffer)
 
 
 def test_a_set_comes_back_only_when_nothing_refers_to_it():
@@ -32,6 +34,10 @@ def test_a_set_comes_back_only_when_nothing_refers_to_it():
     assert workspace.take() is not workspace._sets[0]  # a view of it is still alive
     del row
     gc.collect()
+    assert workspace.take() is workspace._sets[0]
+    element = workspace._sets[0][0]["a"][1:]  # a view of a view: it refers to the buffer
+    assert workspace.take() is not workspace._sets[0]
+    del element
     assert workspace.take() is workspace._sets[0]
 
 

@@ -99,43 +99,111 @@ def analyze(robot, configurations: np.ndarray, rtol: float, near_ratio: float, o
     return out
 
 
-#: Per robot: the workspace of single-configuration outputs and the chain's kernel arguments.
-_single_calls: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: The float buffer of :func:`~.kernels.first.analyze_one`, in its order: name and shape
+#: from (n, m); the chain's arrays, the work arrays of ``analysis_scratch``, the outputs of one
+#: configuration (:data:`ANALYSIS_FIELDS`' float ones, with a leading axis of one) and the
+#: configuration row.
+SINGLE_FLOATS = (
+    ("joints", lambda n, m: (n, 16)),
+    ("offset", lambda n, m: (n, 3)),
+    ("coefficients", lambda n, m: (m + 1,)),
+    ("chain_scratch", lambda n, m: (n + 2, 18)),
+    ("u", lambda n, m: (m, m)),
+    ("work", lambda n, m: (m, n)),
+    ("norms", lambda n, m: (m,)),
+    ("basis", lambda n, m: (n, n)),
+    ("reflectors", lambda n, m: (n, m)),
+    ("betas", lambda n, m: (m,)),
+)
 
 
-def analyze_single(robot, configuration: np.ndarray, rtol: float, near_ratio: float, names):
-    """The first analysis of one configuration (1, n), in output arrays reused once free.
+class SingleBuffers:
+    """The two flat buffers of one configuration's analysis (:func:`~.kernels.first.analyze_one`)
+    and views of them: the (1, …) outputs by name (as :func:`analysis_outputs` of one) and the
+    configuration row (1, n)."""
+
+    def __init__(self, chain) -> None:
+        n, m = chain.joints.shape[0], chain.rows.size
+        pieces = [(name, shape(n, m)) for name, shape in SINGLE_FLOATS]
+        pieces += [
+            (name, (1, *shape(n, m))) for name, shape, kind in ANALYSIS_FIELDS if kind is float
+        ]
+        pieces.append(("q", (1, n)))
+        sizes = [int(np.prod(shape)) for _, shape in pieces]
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        self.floats = np.empty(int(starts[-1]))
+        views = {
+            name: self.floats[starts[k] : starts[k + 1]].reshape(shape)
+            for k, (name, shape) in enumerate(pieces)
+        }
+        header = [m, *starts]
+        self.ints = np.empty(len(header) + 2 * n + m + 1, np.int64)
+        self.ints[: len(header)] = header
+        rest = len(header)
+        self.ints[rest : rest + n] = chain.parent
+        self.ints[rest + n : rest + n + m] = chain.rows
+        views["rank"] = self.ints[rest + n + m : rest + 2 * n + m].reshape(1, n)
+        views["flags"] = self.ints[rest + 2 * n + m :]
+        for name in ("joints", "offset", "coefficients"):
+            np.copyto(views[name], getattr(chain, name))
+        self.outputs = {name: views[name] for name, _, _ in ANALYSIS_FIELDS}
+        self.configuration = views["q"]
+        self.tolerance_at = int(starts[[name for name, _ in pieces].index("tolerance")])
+
+
+#: Per robot, by ``id`` (an entry goes with its robot): the workspace of one configuration's
+#: buffers.
+_single_calls: dict[int, Workspace] = {}
+
+
+def analyze_single(robot, q: np.ndarray, rtol: float, near_ratio: float, template: dict):
+    """The first analysis of one configuration (n,), in buffers reused once free.
 
     Args:
         robot: the robot.
-        configuration: (1, n) validated, C-contiguous.
+        q: (n,) float64 (a non-finite entry is flagged, not raised).
         rtol, near_ratio: as :func:`analyze`.
-        names: field name → output name (:data:`ANALYSIS_FIELDS`) of the views to return.
+        template: field name → output name (:data:`ANALYSIS_FIELDS`) of the arrays per
+            configuration, and any other keys (with their values) the returned fields start
+            with; read on a robot's first call only.
 
     Returns:
-        ``(outputs, views)``: the output arrays of one row and, by field name, views of that
-        row for the outputs that are arrays per configuration (not the scalars ``tolerance``
-        and ``flags``: read them from ``outputs``). A set comes back only when no earlier
-        result holds any of them (:class:`~avoidman.engine.workspace.Workspace`).
+        ``(fields, flag, tolerance)``: a new dict of the template's keys, with views of this
+        call's outputs for the output names, ``"q"`` (a copy of ``q``) and ``"_buffers"``
+        (the (1, …) outputs by name); the configuration's flag and rank tolerance. A set of
+        buffers comes back only when nothing refers to it or to a view of it any more
+        (:class:`~avoidman.engine.workspace.Workspace`).
     """
-    call = _single_calls.get(robot)  # one lookup per call: this is a control loop's path
-    if call is None:
-        chain = packed_chain(robot)
-        m = chain.rows.size
+    workspace = _single_calls.get(id(robot))  # one lookup per call: a control loop's path
+    if workspace is None:
+        workspace = _single_workspace(robot, template)
+    floats, ints, fields, at = workspace.take()
+    flag = _first.analyze_one(q, rtol, near_ratio, floats, ints)
+    return fields.copy(), flag, floats[at]
 
-        def make():
-            outputs = analysis_outputs(1, robot.n, m)
-            rows = {name: outputs[key][0] for name, key in names.items() if outputs[key].ndim > 1}
-            return outputs, rows, tuple(outputs.values())  # scalars are read by the caller
 
-        chain_arguments = (chain.joints, chain.parent, chain.offset, chain.rows)
-        call = _single_calls[robot] = (Workspace(make), chain_arguments, chain.coefficients)
-    workspace, chain_arguments, coefficients = call
-    outputs, views, arrays = workspace.take()
-    _first.analyze_rows(
-        0, 1, configuration, *chain_arguments, rtol, near_ratio, coefficients, *arrays
-    )
-    return outputs, views
+def _single_workspace(robot, template: dict) -> Workspace:
+    chain = packed_chain(robot)
+    output_names = {key for key, _, _ in ANALYSIS_FIELDS}
+
+    def make():
+        buffers = SingleBuffers(chain)
+        outputs = buffers.outputs
+        fields = {
+            name: outputs[value][0] if value in output_names else value
+            for name, value in template.items()
+        }
+        fields["q"] = buffers.configuration[0]
+        fields["_buffers"] = outputs
+        arrays = [value for value in fields.values() if isinstance(value, np.ndarray)]
+        entry = (buffers.floats, buffers.ints, fields, buffers.tolerance_at)
+        # a result's fields are a copy of ``fields``; any other view holds a buffer
+        return entry, (fields, outputs, *arrays, buffers.floats, buffers.ints)
+
+    key = id(robot)
+    weakref.finalize(robot, _single_calls.pop, key, None)
+    workspace = _single_calls[key] = Workspace(make)
+    return workspace
 
 
 def kinematics(robot, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,10 @@ _held_lock = threading.Lock()
 _environ_bytes = getattr(os.environ, "_data", None) if os.name == "posix" else None
 _ENGINE_KEY = os.fsencode(ENGINE_VARIABLE)
 
+#: No :func:`use_engine` block and no :func:`hold_compiled` hold in force, on POSIX: then
+#: :func:`compiled` reads only the environment (kept by the two).
+_plain = type(_environ_bytes) is dict
+
 
 def _environment_value() -> str | None:
     if type(_environ_bytes) is dict:
@@ -88,9 +92,15 @@ def compiled() -> bool:
 
     The common case, no :func:`use_engine` block and no ``AVOIDMAN_ENGINE``, is answered
     without the calls of :func:`active_engine` (every ``analyze`` of a control loop asks)."""
-    if not _override and type(_environ_bytes) is dict and _ENGINE_KEY not in _environ_bytes:
-        return not _held and numba_available()
+    if _plain and _ENGINE_KEY not in _environ_bytes:
+        return numba_available()
     return active_engine() == "numba"
+
+
+def _update_plain() -> None:
+    """Note whether no :func:`use_engine` block and no hold are in force (on POSIX)."""
+    global _plain
+    _plain = not _override and not _held and type(_environ_bytes) is dict
 
 
 def hold_compiled(held: bool) -> None:
@@ -102,6 +112,7 @@ def hold_compiled(held: bool) -> None:
     global _held
     with _held_lock:
         _held = _held + 1 if held else max(_held - 1, 0)
+        _update_plain()
 
 
 @contextmanager
@@ -120,7 +131,9 @@ def use_engine(name: str) -> Iterator[str]:
     if name not in ENGINES:
         raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {name!r}", name="engine")
     _override.append(name)
+    _update_plain()
     try:
         yield active_engine()
     finally:
         _override.pop()
+        _update_plain()

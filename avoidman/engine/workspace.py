@@ -18,35 +18,33 @@ class Workspace:
     """Sets of output arrays from ``make``, reused when free.
 
     Args:
-        make: builds one set: a tuple of containers (dicts, lists or tuples) of arrays.
+        make: builds one set and says what shows it in use: ``(entry, watched)``, where
+            ``watched`` holds every object a holder of the set can refer to: the arrays it hands
+            out and the arrays that own their memory (a view of a view refers to the owner).
         size: most sets kept; beyond, sets are made for one use.
     """
 
-    def __init__(self, make: Callable[[], tuple], size: int = 4) -> None:
+    def __init__(self, make: Callable[[], tuple[object, tuple]], size: int = 4) -> None:
         self._make = make
         self._size = size
-        self._sets: list[tuple] = []
+        self._sets: list[object] = []
         self._watched: list[tuple] = []
         self._baselines: list[int] = []
 
-    def take(self) -> tuple:
+    def take(self):
         """A set no live object refers to (a new one if every kept set is in use).
 
-        References only add to a count, so the sum over a set's objects (the set, its
-        containers and their arrays) is back to its baseline exactly when every count is.
+        References only add to a count, so the sum over a set's watched objects is back to its
+        baseline exactly when every count is.
         """
         for k, watched in enumerate(self._watched):
             if sum(map(sys.getrefcount, watched)) == self._baselines[k]:
                 return self._sets[k]
+        entry, watched = self._make()
         if len(self._sets) >= self._size:
-            return self._make()
-        entry = self._make()
-        watched = [entry]
-        for container in entry:
-            watched.append(container)
-            watched.extend(container.values() if isinstance(container, dict) else container)
+            return entry
         self._sets.append(entry)
-        self._watched.append(tuple(watched))
-        del entry, watched, container
+        self._watched.append((entry, *watched))
+        del entry, watched
         self._baselines.append(sum(map(sys.getrefcount, self._watched[-1])))
         return self._sets[-1]

@@ -281,28 +281,98 @@ def analyze_rows(
     but not decomposed (its ellipsoid is "none" by definition). A configuration with a
     non-finite joint value is flagged :data:`NOT_FINITE` and skipped.
     """
-    n = configurations.shape[1]
-    scratch = analysis_scratch(n, rows.shape[0])
-    chain_scratch, u, work, norms, basis, _, _ = scratch
+    scratch = analysis_scratch(configurations.shape[1], rows.shape[0])
     for b in range(lo, hi):
-        if not forward_stage(
-            b, configurations, joints, parent, offset, rows, tips, jacobians, flags, chain_scratch
-        ):
-            continue
-        tol, flags[b] = ee_decomposition(
-            jacobians[b, n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms
-        )
-        tolerance[b] = tol
-        k = null_space_stage(
-            b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank, volume,
-            ee_sigma, scratch,
+        analyze_configuration(
+            b, configurations, joints, parent, offset, rows, rtol, near_ratio, coefficients,
+            tips, jacobians, matrices, projector, sigma, axes, rank, volume, ee_sigma,
+            tolerance, flags, scratch,
         )  # fmt: skip
-        J = jacobians[b]
-        for i in range(n - 1):
-            rank[b, i] = link_ellipsoid(
-                J[i], basis, k, tolerance[b], axes[b, i], sigma[b, i], work, norms
-            )
-            volume[b, i] = measure(sigma[b, i], rank[b, i], coefficients, False)
+
+
+@njit(cache=True, nogil=True)
+def analyze_configuration(
+    b, configurations, joints, parent, offset, rows, rtol, near_ratio, coefficients, tips,
+    jacobians, matrices, projector, sigma, axes, rank, volume, ee_sigma, tolerance, flags,
+    scratch,
+):  # pragma: no cover  # fmt: skip
+    """The first analysis of configuration b (see :func:`analyze_rows`), in the work arrays
+    ``scratch`` of :func:`analysis_scratch`."""
+    if not forward_stage(
+        b, configurations, joints, parent, offset, rows, tips, jacobians, flags, scratch[0]
+    ):
+        return
+    n = configurations.shape[1]
+    u, work, norms, basis = scratch[1], scratch[2], scratch[3], scratch[4]
+    tol, flags[b] = ee_decomposition(
+        jacobians[b, n - 1], rtol, near_ratio, ee_sigma[b], u, work, norms
+    )
+    tolerance[b] = tol
+    k = null_space_stage(
+        b, work, tol, parent, jacobians, matrices, projector, sigma, axes, rank, volume,
+        ee_sigma, scratch,
+    )  # fmt: skip
+    J = jacobians[b]
+    for i in range(n - 1):
+        rank[b, i] = link_ellipsoid(J[i], basis, k, tol, axes[b, i], sigma[b, i], work, norms)
+        volume[b, i] = measure(sigma[b, i], rank[b, i], coefficients, False)
+
+
+@njit(cache=True, nogil=True)
+def analyze_one(q, rtol, near_ratio, floats, ints):  # pragma: no cover
+    """The first analysis of one configuration q (n,) (:func:`analyze_configuration`) with
+    everything it reads and writes in two flat buffers, so that a call passes five arguments.
+
+    ``ints`` starts with m, then the offsets of the pieces of ``floats``, then the chain's
+    ``parent`` and ``rows``, the output ``rank`` and ``flags``; ``floats`` holds, in this
+    order: the chain's joints, offsets and unit-ball volumes, the work arrays of
+    :func:`analysis_scratch`, the outputs ``tips`` … ``tolerance`` of :func:`analyze_rows` for
+    one configuration, and the configuration row (q is copied there). The layout is
+    ``avoidman.engine.calls.SINGLE_FLOATS`` (built there, checked by the tests). Returns the
+    configuration's flag.
+    """
+    n = q.shape[0]
+    m = ints[0]
+    at = ints[1 : 2 + SINGLE_PIECES]
+    joints = floats[at[0] : at[1]].reshape((n, 16))
+    offset = floats[at[1] : at[2]].reshape((n, 3))
+    coefficients = floats[at[2] : at[3]]
+    scratch = (
+        floats[at[3] : at[4]].reshape((n + 2, 18)),
+        floats[at[4] : at[5]].reshape((m, m)),
+        floats[at[5] : at[6]].reshape((m, n)),
+        floats[at[6] : at[7]],
+        floats[at[7] : at[8]].reshape((n, n)),
+        floats[at[8] : at[9]].reshape((n, m)),
+        floats[at[9] : at[10]],
+    )
+    tips = floats[at[10] : at[11]].reshape((1, n + 1, 3))
+    jacobians = floats[at[11] : at[12]].reshape((1, n, m, n))
+    matrices = floats[at[12] : at[13]].reshape((1, n, m, n))
+    projector = floats[at[13] : at[14]].reshape((1, n, n))
+    sigma = floats[at[14] : at[15]].reshape((1, n, m))
+    axes = floats[at[15] : at[16]].reshape((1, n, m, m))
+    volume = floats[at[16] : at[17]].reshape((1, n))
+    ee_sigma = floats[at[17] : at[18]].reshape((1, m))
+    tolerance = floats[at[18] : at[19]]
+    configuration = floats[at[19] : at[20]].reshape((1, n))
+    rest = 2 + SINGLE_PIECES
+    parent = ints[rest : rest + n]
+    rows = ints[rest + n : rest + n + m]
+    rank = ints[rest + n + m : rest + 2 * n + m].reshape((1, n))
+    flags = ints[rest + 2 * n + m : rest + 2 * n + m + 1]
+    for j in range(n):
+        configuration[0, j] = q[j]
+    analyze_configuration(
+        0, configuration, joints, parent, offset, rows, rtol, near_ratio, coefficients, tips,
+        jacobians, matrices, projector, sigma, axes, rank, volume, ee_sigma, tolerance, flags,
+        scratch,
+    )  # fmt: skip
+    return flags[0]
+
+
+#: Pieces of :func:`analyze_one`'s float buffer.
+SINGLE_PIECES = 20
 
 
 @njit(cache=True, nogil=True)
