@@ -63,6 +63,31 @@ def test_every_parameter_is_within_its_stated_range(family):
             for key, (low, high) in dynamic.OBSTACLE_RANGES.items():
                 assert low <= p[f"o{j}_{key}"] <= high
     assert {int(p["obstacles"]) for p in draws} == {1, 2}
+    assert all(0.0 <= p[f"o{j}_shape"] < 1.0 for p in draws for j in (1, 2))
+
+
+def test_aimed_at_any_shape_the_world_is_the_same_but_the_aim(drawn):
+    """``aim_any_shape = 1``: the same draws, each thrust aimed at a drawn shape of S > 0 with
+    the EE on r_d(t_m) (the independent planar kinematics) that is, for most, not the static
+    optimum; the meeting point on its link."""
+    family = make_family("dynamic", aim_any_shape=1)
+    moved = 0
+    for i in FIRST:
+        x, default = family.instance(SEED, i), drawn[i]
+        draws = family.parameters(np.random.default_rng([SEED, i]))
+        assert all(x.params[key] == default.params[key] == value for key, value in draws.items())
+        for obstacle in x.obstacles:
+            q, t = obstacle.reference_q, obstacle.meet_s
+            tips = planar_tips(np.array(recess.LINKS_CM), q)
+            np.testing.assert_allclose(tips[-1], x.path.position(t) / dynamic.UNIT, atol=1e-6)
+            k = obstacle.link
+            link = LineString([tips[k - 1], tips[k]])
+            assert link.distance(Point(obstacle.meet_point_cm)) < 1e-6
+            clear = x.static_scene.link_distances(x.robot.tip_positions(q)).distance
+            assert clear.min() > 0.0  # S > 0: no link in the object
+            optimum = dynamic.static_optimum(x.robot, x.static_scene, x.path.position(t))
+            moved += not np.allclose(q, optimum)
+    assert moved >= 5
 
 
 def test_the_blocks_fill_the_recess_object_exactly(drawn):

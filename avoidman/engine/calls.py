@@ -129,6 +129,7 @@ class SingleBuffers:
             (name, (1, *shape(n, m))) for name, shape, kind in ANALYSIS_FIELDS if kind is float
         ]
         pieces.append(("q", (1, n)))
+        assert len(pieces) == _first.SINGLE_PIECES  # the kernel reads them by position
         sizes = [int(np.prod(shape)) for _, shape in pieces]
         starts = np.concatenate([[0], np.cumsum(sizes)])
         self.floats = np.empty(int(starts[-1]))

@@ -31,7 +31,11 @@ warning (t_m minus that time, when it is seen before t_m) are recorded in the pa
 Each obstacle is a *thrust* aimed at the arm: its centre reaches, at t_m, the point m at that
 fraction of that link of the *static optimum* at t_m, the shape of largest S (the
 distribution map, 4° grid, both elbow branches, on the static world) with the EE on
-r_d(t_m). It comes in a straight line along the drawn direction d from D before m, at
+r_d(t_m). With the option ``aim_any_shape = 1`` the aimed shape is instead any shape the arm
+could take there: a cell drawn uniformly (by ``o{j}_shape``, u in [0, 1), drawn after all
+the others so that the rest of an instance is the same) among the cells of that map with
+S > 0, so that a thrust favours no controller's shapes (the static optimum is the shape an
+S-seeking controller holds). It comes in a straight line along the drawn direction d from D before m, at
 constant speed v, without turning, and goes back the same way: c(t) = m − v |t_m − t| d for
 |t − t_m| ≤ D / v. A thrust, not a crossing: an obstacle that crossed the arm's workspace would
 cross the chain of links from the base to the EE unless it passed round one of its ends, so
@@ -208,12 +212,11 @@ def obstacle_outline(params: dict, j: int) -> np.ndarray:
     return radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
-def static_optimum(robot, scene: Scene, target) -> np.ndarray:
-    """The shape of largest S with the EE on ``target`` (m): the best cell of the S map (4°
-    grid, both elbow branches) on ``scene``."""
+def s_map(robot, scene: Scene, target):
+    """The S map with the EE on ``target`` (m): 4° grid, both elbow branches, on ``scene``."""
     from ..optimize.maps import distribution_map
 
-    dmap = distribution_map(
+    return distribution_map(
         robot,
         target,
         index="amsip",
@@ -223,7 +226,11 @@ def static_optimum(robot, scene: Scene, target) -> np.ndarray:
         length_unit=UNIT,
         progress=False,
     )
-    return dmap.peaks(1)[0].q
+
+
+def static_optimum(robot, scene: Scene, target) -> np.ndarray:
+    """The shape of largest S with the EE on ``target`` (m): the best cell of :func:`s_map`."""
+    return s_map(robot, scene, target).peaks(1)[0].q
 
 
 def _overlaps(static_scene: Scene, obstacle: Obstacle, times) -> np.ndarray:
@@ -251,15 +258,31 @@ def _presence(static_scene: Scene, obstacle: Obstacle, duration: float):
     return (None if t_on <= 0.0 else t_on), (None if t_off >= duration else t_off)
 
 
+def any_shape(robot, scene: Scene, target, u: float) -> np.ndarray:
+    """A shape with the EE on ``target`` (m) drawn by u in [0, 1): the cell number ⌊u K⌋, in
+    row-major order, of the K cells of S > 0 of :func:`s_map` (the
+    static optimum where no cell has S > 0: the family's skip rules then drop the instance)."""
+    dmap = s_map(robot, scene, target)
+    cells = np.argwhere(dmap.reachable & (dmap.values > 0.0))
+    if not len(cells):
+        return dmap.peaks(1)[0].q
+    i, k = cells[min(int(u * len(cells)), len(cells) - 1)]
+    return dmap.configuration(int(i), int(k))
+
+
 def aim(
-    params: dict, j: int, robot, static_scene: Scene, path
+    params: dict, j: int, robot, static_scene: Scene, path, any_shape_aim: bool = False
 ) -> tuple[Obstacle | None, str | None]:
-    """Obstacle j aimed at the static optimum (module docstring): ``(obstacle, None)``, or
-    ``(None, reason)`` when it breaks a geometric skip rule."""
+    """Obstacle j aimed at the static optimum, or with ``any_shape_aim`` at any shape (module
+    docstring): ``(obstacle, None)``, or ``(None, reason)`` when it breaks a geometric skip
+    rule."""
     duration = float(path.duration)
     meet = MEET_START_S + params[f"o{j}_meet"] * (duration - MEET_START_S - MEET_END_MARGIN_S)
     link = int(params[f"o{j}_link"])
-    q_ref = static_optimum(robot, static_scene, path.position(meet))
+    if any_shape_aim:
+        q_ref = any_shape(robot, static_scene, path.position(meet), params[f"o{j}_shape"])
+    else:
+        q_ref = static_optimum(robot, static_scene, path.position(meet))
     tips = robot.tip_positions(q_ref)[:, :2] / UNIT
     s = params[f"o{j}_fraction"]
     point = tips[link - 1] + s * (tips[link] - tips[link - 1])
@@ -363,7 +386,9 @@ class Dynamic(Family):
 
     Options: ``fov_radius_cm`` and ``fov_horizon_s``, the camera (default 40 cm, 15 s),
     ``fov_memory`` (1: the camera keeps the standing objects it has seen,
-    :class:`~avoidman.sim.memory.SceneMemory`; default 0), and the
+    :class:`~avoidman.sim.memory.SceneMemory`; default 0), ``aim_any_shape`` (1: each thrust
+    aimed at a shape drawn among those of S > 0 rather than at the static optimum; default 0),
+    and the
     recess family's ``start_generations`` and ``map_step_deg`` (the skip rules' resolution).
     """
 
@@ -372,6 +397,7 @@ class Dynamic(Family):
         "fov_radius_cm": 40.0,
         "fov_horizon_s": 15.0,
         "fov_memory": 0.0,
+        "aim_any_shape": 0.0,
         **recess.Recess.OPTIONS,
     }
 
@@ -383,6 +409,8 @@ class Dynamic(Family):
             params[f"o{j}_link"] = float(LINKS[int(rng.integers(len(LINKS)))])
             for key, (low, high) in OBSTACLE_RANGES.items():
                 params[f"o{j}_{key}"] = float(rng.uniform(low, high))
+        for j in range(1, MAX_OBSTACLES + 1):  # last: the draws above are as they were
+            params[f"o{j}_shape"] = float(rng.uniform())
         return params
 
     def build(self, seed: int, index: int, params: dict[str, float]) -> DynamicInstance:
@@ -394,7 +422,9 @@ class Dynamic(Family):
         robot, path, static_scene = static.robot, static.path, static.scene
         obstacles, problem = [], None
         for j in range(1, int(params["obstacles"]) + 1):
-            obstacle, problem = aim(params, j, robot, static_scene, path)
+            obstacle, problem = aim(
+                params, j, robot, static_scene, path, bool(self.options["aim_any_shape"])
+            )
             if problem is not None:
                 break
             obstacles.append(obstacle)
