@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+import weakref
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -268,12 +269,18 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
 _FLOAT = np.dtype(np.float64)
 
 
-def _check_flag(robot: Robot, q: np.ndarray, flag: int, not_finite: int) -> None:
-    """Raise for a non-finite configuration, warn for a (near-)singular one."""
+def _check_flag(robot: Robot, q: np.ndarray, flag: int, stacklevel: int) -> None:
+    """Raise for a non-finite configuration, warn for a (near-)singular one (``stacklevel``:
+    :func:`warnings.warn`'s, counted from :func:`_singularity_warning`)."""
     if flag:
-        if flag == not_finite:
+        if flag == engine.dispatch.kernels().NOT_FINITE:
             robot.check_q(q)  # raises, naming the entry
-        _singularity_warning(int(flag == 1), int(flag != 1), 1, 5)
+        _singularity_warning(int(flag == 1), int(flag != 1), 1, stacklevel)
+
+
+#: Per robot (by ``id``; an entry goes with its robot): the compiled call of one configuration
+#: (:func:`avoidman.engine.calls.single_analysis`).
+_single_runs: dict[int, Callable] = {}
 
 
 def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> AvoidanceAnalysis:
@@ -289,21 +296,20 @@ def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidance
         outputs = out.__dict__["_buffers"]
         row = q.reshape(1, robot.n) if q.flags.c_contiguous else q.reshape(1, robot.n).copy()
         kernels.analyze(robot, row, float(rtol), ns.NEAR_SINGULAR_RATIO, outputs)
-        _check_flag(robot, q, outputs["flags"][0], kernels.NOT_FINITE)
+        _check_flag(robot, q, outputs["flags"][0], 5)
         np.copyto(out.q, q)
         out.rtol = rtol
         out.tolerance = outputs["tolerance"][0]
         return out
-    fields, flag, tolerance = kernels.analyze_single(
-        robot, q, float(rtol), ns.NEAR_SINGULAR_RATIO, _SINGLE_FIELDS
-    )
+    run = _single_runs.get(id(robot))
+    if run is None:
+        run = _single_runs[id(robot)] = kernels.single_analysis(
+            robot, _SINGLE_FIELDS, AvoidanceAnalysis
+        )
+        weakref.finalize(robot, _single_runs.pop, id(robot), None)
+    result, flag = run(robot, q, float(rtol), ns.NEAR_SINGULAR_RATIO)
     if flag:
-        _check_flag(robot, q, flag, kernels.NOT_FINITE)
-    fields["robot"] = robot
-    fields["rtol"] = rtol
-    fields["tolerance"] = tolerance
-    result = object.__new__(AvoidanceAnalysis)  # the dataclass's __init__ only sets fields
-    result.__dict__ = fields
+        _check_flag(robot, q, flag, 5)
     return result
 
 
@@ -338,7 +344,13 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     if not (type(robot) is Robot and robot.m < robot.n):  # (a control loop's calls skip two)
         check_robot(robot).require_redundant()
     if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and engine.compiled():
-        return _compiled_single(robot, q, rtol, out)  # (the lean path: its kernel flags NaN)
+        run = _single_runs.get(id(robot))
+        if run is None or out is not None or rtol is not ns.DEFAULT_RTOL:
+            return _compiled_single(robot, q, rtol, out)
+        result, flag = run(robot, q, rtol, ns.NEAR_SINGULAR_RATIO)  # (a control loop's path)
+        if flag:  # (the kernel flags a NaN)
+            _check_flag(robot, q, flag, 4)
+        return result
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:

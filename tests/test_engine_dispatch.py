@@ -278,6 +278,26 @@ def test_out_of_another_shape_or_robot_is_refused():
         am.analyze(robot("planar4"), np.full(4, 0.3), out=am.analyze(arm, np.full(7, 0.3)))
 
 
+def test_a_strided_or_read_only_configuration_gives_the_same_analysis():
+    """One configuration that is not an aligned, writeable, contiguous array goes through
+    numba's dispatch instead of the kernel's compiled entry: the same numbers."""
+    arm = robot("panda")
+    plain = arm.random_configurations(1, seed=11)[0]
+    interleaved = np.zeros(2 * arm.n)
+    interleaved[::2] = plain
+    strided = interleaved[::2]
+    read_only = plain.copy()
+    read_only.flags.writeable = False
+    assert not strided.flags.c_contiguous
+    with engine.use_engine("numba"):
+        expected = am.analyze(arm, plain)
+        for q in (strided, read_only):
+            result = am.analyze(arm, q)
+            for name in ("singular_values", "rank", "volume", "M", "axes", "tips"):
+                np.testing.assert_array_equal(getattr(result, name), getattr(expected, name))
+            np.testing.assert_array_equal(result.q, plain)
+
+
 def test_kind_strings_are_built_only_when_read():
     arm = robot("pa10")
     result = am.analyze(arm, arm.random_configurations(5, seed=3))
@@ -288,12 +308,13 @@ def test_kind_strings_are_built_only_when_read():
 
 def test_singularity_warning_is_the_same_on_both_engines():
     """The same message, and it names the line that called ``analyze`` (this file), for one
-    configuration, for a batch and for ``out=``."""
-    arm = robot("planar4")
+    configuration (a new robot's first call, which makes its compiled call, and the next
+    ones), for a batch and for ``out=``."""
+    arm = am.load_robot("planar4", load_geometry=False)
     straight = np.zeros(4)
     for name in ("numpy", "numba"):
         with engine.use_engine(name):
-            for q in (straight, np.stack([straight, straight + 0.3])):
+            for q in (straight, straight, np.stack([straight, straight + 0.3])):
                 with pytest.warns(am.SingularityWarning, match="singular in 1") as caught:
                     am.analyze(arm, q)
                 assert caught[0].filename == __file__

@@ -99,7 +99,7 @@ def test_a_3d_world_poses_spheres(case):
     scene = DynamicScene([ball])
     with Viewer(pa10, live=False, quiet=True) as viewer:
         viewer.show_world(scene, 4.0)
-        viewer.display(np.zeros(7), t=4.0, force=True)
+        viewer.display(np.full(7, 0.3), t=4.0, force=True)  # (straight up is singular)
         np.testing.assert_allclose(
             viewer.node_transform("objects/moving_0_ball")[:3, 3], [0.5, 0, 0.3]
         )

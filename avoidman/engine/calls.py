@@ -152,38 +152,28 @@ class SingleBuffers:
         self.tolerance_at = int(starts[[name for name, _ in pieces].index("tolerance")])
 
 
-#: Per robot, by ``id`` (an entry goes with its robot): the workspace of one configuration's
-#: buffers.
-_single_calls: dict[int, Workspace] = {}
-
-
-def analyze_single(robot, q: np.ndarray, rtol: float, near_ratio: float, template: dict):
-    """The first analysis of one configuration (n,), in buffers reused once free.
+def single_analysis(robot, template: dict, result_type: type):
+    """A call that analyses one configuration of ``robot`` at a time, in buffers reused once
+    free: the path of a control loop's ``analyze(robot, q)``, made once per robot by its caller.
 
     Args:
         robot: the robot.
-        q: (n,) float64 (a non-finite entry is flagged, not raised).
-        rtol, near_ratio: as :func:`analyze`.
         template: field name → output name (:data:`ANALYSIS_FIELDS`) of the arrays per
-            configuration, and any other keys (with their values) the returned fields start
-            with; read on a robot's first call only.
+            configuration, and any other keys (with their values) a result starts with.
+        result_type: the class of the results; each is made without its ``__init__``, its
+            ``__dict__`` the fields.
 
     Returns:
-        ``(fields, flag, tolerance)``: a new dict of the template's keys, with views of this
-        call's outputs for the output names, ``"q"`` (a copy of ``q``) and ``"_buffers"``
-        (the (1, …) outputs by name); the configuration's flag and rank tolerance. A set of
-        buffers comes back only when nothing refers to it or to a view of it any more
-        (:class:`~avoidman.engine.workspace.Workspace`).
+        ``run(robot, q, rtol, near_ratio) -> (result, flag)``, q (n,) float64 (a non-finite
+        entry is flagged, not raised): a result whose fields are the template's keys, views of
+        this call's outputs for the output names, ``"q"`` (a copy of ``q``), ``"robot"``,
+        ``"rtol"``, ``"tolerance"`` (the rank tolerance) and ``"_buffers"`` (the (1, …) outputs
+        by name); and the configuration's flag. A set of buffers comes back only when nothing
+        refers to it or to a view of it any more
+        (:class:`~avoidman.engine.workspace.Workspace`). An aligned, writeable, contiguous q
+        goes straight to the kernel's compiled entry, past numba's dispatch on the argument
+        types (the buffers' types are fixed); any other q through the dispatch.
     """
-    workspace = _single_calls.get(id(robot))  # one lookup per call: a control loop's path
-    if workspace is None:
-        workspace = _single_workspace(robot, template)
-    floats, ints, fields, at = workspace.take()
-    flag = _first.analyze_one(q, rtol, near_ratio, floats, ints)
-    return fields.copy(), flag, floats[at]
-
-
-def _single_workspace(robot, template: dict) -> Workspace:
     chain = packed_chain(robot)
     output_names = {key for key, _, _ in ANALYSIS_FIELDS}
 
@@ -201,10 +191,34 @@ def _single_workspace(robot, template: dict) -> Workspace:
         # a result's fields are a copy of ``fields``; any other view holds a buffer
         return entry, (fields, outputs, *arrays, buffers.floats, buffers.ints)
 
-    key = id(robot)
-    weakref.finalize(robot, _single_calls.pop, key, None)
-    workspace = _single_calls[key] = Workspace(make)
-    return workspace
+    take = Workspace(make).take
+    dispatch = _first.analyze_one
+    floats, ints, _, _ = take()
+    entry = _compiled_entry(dispatch, (np.zeros(robot.n), 0.0, 0.0, floats, ints))
+    new = object.__new__
+
+    def run(robot, q: np.ndarray, rtol: float, near_ratio: float):
+        floats, ints, fields, at = take()
+        kernel = entry if q.flags.carray else dispatch
+        flag = kernel(q, rtol, near_ratio, floats, ints)
+        fields = fields.copy()
+        fields["robot"] = robot
+        fields["rtol"] = rtol
+        fields["tolerance"] = floats[at]
+        result = new(result_type)
+        result.__dict__ = fields
+        return result, flag
+
+    return run
+
+
+def _compiled_entry(dispatcher, arguments: tuple):
+    """The compiled function behind ``dispatcher`` for these arguments' types, called without
+    the dispatch on types (numba's entry point); the dispatcher itself where numba keeps none.
+    """
+    dispatcher(*arguments)  # compiles, or loads from the cache, this specialisation
+    signature = tuple(dispatcher.typeof_pyval(value) for value in arguments)
+    return getattr(dispatcher.overloads.get(signature), "entry_point", dispatcher)
 
 
 def kinematics(robot, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
