@@ -9,6 +9,7 @@ from numba import njit
 
 from .chain import forward_one
 from .jacobi import jacobi_rows
+from .views import c_view
 
 #: Flags of a configuration's EE Jacobian: singular (σ_min ≤ τ) and near-singular; and of a
 #: configuration with a NaN or infinite joint value (nothing else of its row is written).
@@ -334,32 +335,32 @@ def analyze_one(q, rtol, near_ratio, floats, ints):  # pragma: no cover
     n = q.shape[0]
     m = ints[0]
     at = ints[1 : 2 + SINGLE_PIECES]
-    joints = floats[at[0] : at[1]].reshape((n, 16))
-    offset = floats[at[1] : at[2]].reshape((n, 3))
+    joints = c_view(floats, at[0], (n, 16))
+    offset = c_view(floats, at[1], (n, 3))
     coefficients = floats[at[2] : at[3]]
     scratch = (
-        floats[at[3] : at[4]].reshape((n + 2, 18)),
-        floats[at[4] : at[5]].reshape((m, m)),
-        floats[at[5] : at[6]].reshape((m, n)),
+        c_view(floats, at[3], (n + 2, 18)),
+        c_view(floats, at[4], (m, m)),
+        c_view(floats, at[5], (m, n)),
         floats[at[6] : at[7]],
-        floats[at[7] : at[8]].reshape((n, n)),
-        floats[at[8] : at[9]].reshape((n, m)),
+        c_view(floats, at[7], (n, n)),
+        c_view(floats, at[8], (n, m)),
         floats[at[9] : at[10]],
     )
-    tips = floats[at[10] : at[11]].reshape((1, n + 1, 3))
-    jacobians = floats[at[11] : at[12]].reshape((1, n, m, n))
-    matrices = floats[at[12] : at[13]].reshape((1, n, m, n))
-    projector = floats[at[13] : at[14]].reshape((1, n, n))
-    sigma = floats[at[14] : at[15]].reshape((1, n, m))
-    axes = floats[at[15] : at[16]].reshape((1, n, m, m))
-    volume = floats[at[16] : at[17]].reshape((1, n))
-    ee_sigma = floats[at[17] : at[18]].reshape((1, m))
+    tips = c_view(floats, at[10], (1, n + 1, 3))
+    jacobians = c_view(floats, at[11], (1, n, m, n))
+    matrices = c_view(floats, at[12], (1, n, m, n))
+    projector = c_view(floats, at[13], (1, n, n))
+    sigma = c_view(floats, at[14], (1, n, m))
+    axes = c_view(floats, at[15], (1, n, m, m))
+    volume = c_view(floats, at[16], (1, n))
+    ee_sigma = c_view(floats, at[17], (1, m))
     tolerance = floats[at[18] : at[19]]
-    configuration = floats[at[19] : at[20]].reshape((1, n))
+    configuration = c_view(floats, at[19], (1, n))
     rest = 2 + SINGLE_PIECES
     parent = ints[rest : rest + n]
     rows = ints[rest + n : rest + n + m]
-    rank = ints[rest + n + m : rest + 2 * n + m].reshape((1, n))
+    rank = c_view(ints, rest + n + m, (1, n))
     flags = ints[rest + 2 * n + m : rest + 2 * n + m + 1]
     for j in range(n):
         configuration[0, j] = q[j]
