@@ -47,6 +47,7 @@ KERNEL_MODULES = (
     "planar_map",
     "potential",
     "segment_polygon",
+    "views",
 )
 
 #: Prefix of the child's output line that carries the signatures.
