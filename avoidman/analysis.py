@@ -208,7 +208,7 @@ _COMPILED_FIELDS = {
 }
 
 
-#: The fields of a single compiled result (:func:`avoidman.engine.calls.analyze_single`):
+#: The fields of a single compiled result (:func:`avoidman.engine.calls.single_analysis`):
 #: output names, and the slots set per call.
 _SINGLE_FIELDS = {
     **{name: key for name, key in _COMPILED_FIELDS.items() if name != "tolerance"},
@@ -308,8 +308,7 @@ def _compiled_single(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidance
         )
         weakref.finalize(robot, _single_runs.pop, id(robot), None)
     result, flag = run(robot, q, float(rtol), ns.NEAR_SINGULAR_RATIO)
-    if flag:
-        _check_flag(robot, q, flag, 5)
+    _check_flag(robot, q, flag, 5)
     return result
 
 
