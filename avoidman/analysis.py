@@ -267,6 +267,10 @@ def _compiled_analysis(robot: Robot, q: np.ndarray, rtol: float, out) -> Avoidan
 
 
 _FLOAT = np.dtype(np.float64)
+# (bound once: the single-configuration path reads them on every call)
+_DEFAULT_RTOL = ns.DEFAULT_RTOL
+_NEAR_SINGULAR_RATIO = ns.NEAR_SINGULAR_RATIO
+_compiled = engine.compiled
 
 
 def _check_flag(robot: Robot, q: np.ndarray, flag: int, stacklevel: int) -> None:
@@ -340,16 +344,25 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    if not (type(robot) is Robot and robot.m < robot.n):  # (a control loop's calls skip two)
-        check_robot(robot).require_redundant()
-    if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and engine.compiled():
-        run = _single_runs.get(id(robot))
-        if run is None or out is not None or rtol is not ns.DEFAULT_RTOL:
-            return _compiled_single(robot, q, rtol, out)
-        result, flag = run(robot, q, rtol, ns.NEAR_SINGULAR_RATIO)  # (a control loop's path)
+    # A control loop's path: only a live robot that passed the checks has a call here.
+    run = _single_runs.get(id(robot))
+    if (
+        run is not None
+        and type(q) is np.ndarray
+        and q.dtype is _FLOAT
+        and q.shape == (robot.n,)
+        and out is None
+        and rtol is _DEFAULT_RTOL
+        and _compiled()
+    ):
+        result, flag = run(robot, q, rtol, _NEAR_SINGULAR_RATIO)
         if flag:  # (the kernel flags a NaN)
             _check_flag(robot, q, flag, 4)
         return result
+    if not (type(robot) is Robot and robot.m < robot.n):
+        check_robot(robot).require_redundant()
+    if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and engine.compiled():
+        return _compiled_single(robot, q, rtol, out)
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:

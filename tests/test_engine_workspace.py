@@ -28,23 +28,23 @@ def test_a_set_comes_back_only_when_nothing_refers_to_it():
     assert held is not first
     del first
     again = workspace.take()
-    assert again is workspace._sets[0]  # free again: the first set
+    assert again is workspace.sets[0]  # free again: the first set
     row = again[1]["row"]
     del again
-    assert workspace.take() is not workspace._sets[0]  # a view of it is still alive
+    assert workspace.take() is not workspace.sets[0]  # a view of it is still alive
     del row
     gc.collect()
-    assert workspace.take() is workspace._sets[0]
-    element = workspace._sets[0][0]["a"][1:]  # a view of a view: it refers to the buffer
-    assert workspace.take() is not workspace._sets[0]
+    assert workspace.take() is workspace.sets[0]
+    element = workspace.sets[0][0]["a"][1:]  # a view of a view: it refers to the buffer
+    assert workspace.take() is not workspace.sets[0]
     del element
-    assert workspace.take() is workspace._sets[0]
+    assert workspace.take() is workspace.sets[0]
 
 
 def test_sets_beyond_the_size_are_made_for_one_use():
     workspace = Workspace(_make, size=1)
     kept = [workspace.take() for _ in range(3)]
-    assert len({id(entry) for entry in kept}) == 3 and len(workspace._sets) == 1
+    assert len({id(entry) for entry in kept}) == 3 and len(workspace.sets) == 1
 
 
 def _fresh(robot, q):

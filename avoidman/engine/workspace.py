@@ -10,8 +10,8 @@ still alive keeps its set out of reuse, so a result never changes under its hold
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
+from sys import getrefcount
 
 
 class Workspace:
@@ -27,9 +27,12 @@ class Workspace:
     def __init__(self, make: Callable[[], tuple[object, tuple]], size: int = 4) -> None:
         self._make = make
         self._size = size
-        self._sets: list[object] = []
-        self._watched: list[tuple] = []
-        self._baselines: list[int] = []
+        self._kept: list[tuple[tuple, int, object]] = []  # (watched, baseline, set)
+
+    @property
+    def sets(self) -> list:
+        """The sets kept, in the order they were made."""
+        return [entry for _, _, entry in self._kept]
 
     def take(self):
         """A set no live object refers to (a new one if every kept set is in use).
@@ -37,14 +40,14 @@ class Workspace:
         References only add to a count, so the sum over a set's watched objects is back to its
         baseline exactly when every count is.
         """
-        for k, watched in enumerate(self._watched):
-            if sum(map(sys.getrefcount, watched)) == self._baselines[k]:
-                return self._sets[k]
+        for watched, baseline, entry in self._kept:
+            if sum(map(getrefcount, watched)) == baseline:
+                return entry
         entry, watched = self._make()
-        if len(self._sets) >= self._size:
+        if len(self._kept) >= self._size:
             return entry
-        self._sets.append(entry)
-        self._watched.append((entry, *watched))
-        del entry, watched
-        self._baselines.append(sum(map(sys.getrefcount, self._watched[-1])))
-        return self._sets[-1]
+        watched = (entry, *watched)
+        # counted as the check above will count: ``entry`` bound to a local as there, plus
+        # the reference of the kept triple, not made yet
+        self._kept.append((watched, sum(map(getrefcount, watched)) + 1, entry))
+        return entry
