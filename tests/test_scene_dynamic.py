@@ -181,3 +181,19 @@ def test_bad_moving_objects_are_errors_naming_the_problem():
     )
     with pytest.raises(InputError, match=r"t = 0\.5 s .* leaves the xy plane"):
         DynamicScene([tilted]).at(0.5)
+
+
+def test_while_nothing_present_moves_every_time_gets_the_same_world():
+    wall = Polygon([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], name="wall")
+    cart = Polygon([[2.0, 0.0], [2.5, 0.0], [2.5, 0.5], [2.0, 0.5]], name="cart")
+    scene = DynamicScene(
+        [MovingObject(wall), MovingObject(cart, ConstantVelocity([-0.1, 0.0]), t_on=5.0)]
+    )
+    before = scene.at(1.0)
+    assert scene.at(2.5) is before and scene.at(4.9) is before  # the wall alone, standing
+    assert [o.name for o in before.objects] == ["wall"]
+    later, later_still = scene.at(6.0), scene.at(7.0)  # the cart moves: a world per time
+    assert later is not before and later_still is not later
+    np.testing.assert_allclose(
+        later_still.objects[1].vertices - later.objects[1].vertices, [[-0.1, 0.0]] * 4
+    )

@@ -14,6 +14,7 @@ from avoidman.scene.segment_polygon import (
     polygon_nearest_boundary,
     polygon_segment_distance,
     polygon_segments_meet,
+    polygon_segments_within,
 )
 
 DENSE = 20001  # points of the brute-force sampling along every segment
@@ -70,6 +71,17 @@ def test_separated_distance_and_meeting_agree_with_shapely(seed, k):
     np.testing.assert_array_equal(result.distance <= 0.0, meets)
     apart = [shape.distance(line) for line in lines]
     np.testing.assert_allclose(result.distance[~meets], np.array(apart)[~meets], atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10**6), k=st.integers(3, 11), count=st.integers(1, 6))
+def test_within_a_radius_agrees_with_shapely(seed, k, count):
+    polygon = star_polygon(seed, k)
+    a, b = random_segments(seed + 3, count, scale=3.0)
+    shape = shapely.Polygon(polygon.vertices)
+    gap = min(shape.distance(shapely.LineString([p, q])) for p, q in zip(a, b, strict=True))
+    for radius in (0.0, gap * 0.999, gap * 1.001 + 1e-9, 2.0 * gap + 0.1):
+        assert polygon_segments_within(polygon, a, b, radius) == (gap <= radius)
 
 
 def test_finds_a_crossing_that_ten_sample_points_miss():

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from avoidman.scenario import load_scenario
 from avoidman.scene import Box, Sphere
+from avoidman.scene.segment_distance import object_segments_within
 from avoidman.scene.segment_solids import (
     box_segment_distance,
     box_segments_meet,
@@ -116,3 +117,16 @@ def test_sphere_deepest_point_is_nearest_the_centre():
     assert r.distance[0] == pytest.approx(-0.4)
     np.testing.assert_allclose(r.point[0], [0.0, 0.1, 0.0], atol=1e-15)
     np.testing.assert_allclose(r.normal[0], [0.0, 1.0, 0.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("make", [random_box, random_sphere], ids=["box", "sphere"])
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_within_a_radius_agrees_with_coal(make, seed):
+    obj = make(seed)
+    a, b = random_segments(seed + 5, 6)
+    a, b = a[3:] * 2.0, b[3:] * 2.0  # segments, not points; some far from the object
+    gap = min(max(coal_distance(obj, p, q), 0.0) for p, q in zip(a, b, strict=True))
+    assert object_segments_within(obj, a, b, gap + 1e-6)
+    if gap > 1e-6:
+        assert not object_segments_within(obj, a, b, gap - 1e-6)

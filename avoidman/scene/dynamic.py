@@ -215,6 +215,7 @@ class DynamicScene(SceneSettings):
         self._points_per_link = template.points_per_link
         self._planar = template.planar
         self._cache: OrderedDict[float, tuple[Scene, tuple[Twist, ...] | None]] = OrderedDict()
+        self._last: Scene | None = None  # the latest world made, reused while its objects are
 
     def with_shells(self, shells: PotentialShells) -> DynamicScene:
         """The same objects and motions with other potential shells (as
@@ -273,10 +274,14 @@ class DynamicScene(SceneSettings):
         if hit is not None:
             return hit
         shapes = tuple(s for s in (e.shape_at(t) for e in self._entries) if s is not None)
-        state = (
-            Scene.from_trusted(shapes, self._shells, self._points_per_link, self._planar),
-            None,
-        )
+        last = self._last
+        if last is None or not _same_objects(last.objects, shapes):
+            # (while nothing present moves, every time gets the same Scene, and with it the
+            # work keyed on the scene: the compiled engine's packing, for one)
+            last = self._last = Scene.from_trusted(
+                shapes, self._shells, self._points_per_link, self._planar
+            )
+        state = (last, None)
         self._cache[t] = state
         if len(self._cache) > _CACHE:
             self._cache.popitem(last=False)
@@ -288,6 +293,11 @@ class DynamicScene(SceneSettings):
             f"DynamicScene(objects=[{objs}], shells={self._shells!r}, "
             f"points_per_link={self._points_per_link}, moving={self.moving})"
         )
+
+
+def _same_objects(a: tuple, b: tuple) -> bool:
+    """Whether two tuples hold the same objects (by identity), in the same order."""
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
 
 
 __all__ = ["DynamicScene", "MovingObject", "moved"]

@@ -7,7 +7,11 @@ import numpy as np
 from avoidman.scene.closest import ClosestPoints
 from avoidman.scene.polygon import Polygon
 from avoidman.scene.segment_mesh import mesh_segment_distance
-from avoidman.scene.segment_polygon import polygon_segment_distance, polygon_segments_meet
+from avoidman.scene.segment_polygon import (
+    polygon_segment_distance,
+    polygon_segments_meet,
+    polygon_segments_within,
+)
 from avoidman.scene.segment_solids import (
     box_segment_distance,
     box_segments_meet,
@@ -68,3 +72,20 @@ def object_segments_meet(obj, start: np.ndarray, end: np.ndarray) -> np.ndarray:
     if isinstance(obj, Box):
         return box_segments_meet(obj, start, end)
     return object_segment_distance(obj, start, end).distance <= 0.0
+
+
+def object_segments_within(obj, start: np.ndarray, end: np.ndarray, radius: float) -> bool:
+    r"""Whether some segment comes within ``radius`` (>= 0) of one object:
+    :math:`\min_k \min_s d_O(a_k + s(b_k - a_k)) \le \rho`.
+
+    The same answer as ``object_segment_distance(...).distance.min() <= radius``, without the
+    deepest points of the segments that meet a polygon (:func:`polygon_segments_within`).
+
+    Args:
+        obj: a ``Polygon``, ``Box``, ``Sphere`` or ``Mesh``.
+        start, end: segment ends, shape ``(S, d)`` (trusted; d = 3, or 2 for a polygon).
+        radius: ρ (trusted, >= 0).
+    """
+    if isinstance(obj, Polygon):
+        return polygon_segments_within(obj, start[:, :2], end[:, :2], radius)
+    return bool(object_segment_distance(obj, start, end).distance.min() <= radius)

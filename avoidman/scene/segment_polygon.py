@@ -118,6 +118,30 @@ def _deepest(polygon: Polygon, a: np.ndarray, b: np.ndarray) -> ClosestPoints:
     return ClosestPoints(d[rows, j], s[rows, j], point, target, normal, np.zeros(len(a), np.intp))
 
 
+def polygon_segments_within(
+    polygon: Polygon, start: np.ndarray, end: np.ndarray, radius: float
+) -> bool:
+    r"""Whether some segment comes within ``radius`` (>= 0) of the polygon:
+    :math:`\min_k \max(D_k, 0) \le \rho`, with :math:`D_k` of :func:`polygon_segment_distance`.
+
+    A segment that meets the polygon does (D ≤ 0 ≤ ρ); one that does not is nearest at an end
+    of itself or of an edge (its separated distance is D), so the deepest points of
+    :func:`polygon_segment_distance` are never needed.
+
+    Args:
+        polygon: the object.
+        start, end: segment ends, shape ``(S, 2)`` (trusted).
+        radius: ρ (trusted, >= 0).
+    """
+    separated = polygon_separated(*_edges(polygon), start, end)  # compiled, or None
+    if separated is None:
+        distance = _separated(polygon, start, end).distance
+        meet = polygon_segments_meet(polygon, start, end)
+    else:
+        distance, meet = separated[0], separated[-1]
+    return bool(meet.any() or (distance <= radius).any())
+
+
 def polygon_segment_distance(polygon: Polygon, start: np.ndarray, end: np.ndarray) -> ClosestPoints:
     r"""Exact signed distance of segments to a polygon (docs/theory.md §10).
 

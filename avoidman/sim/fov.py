@@ -6,9 +6,10 @@ import numpy as np
 
 from .._validation import check_nonnegative
 from ..errors import InputError
-from ..scene.segment_distance import object_segment_distance
+from ..scene.segment_distance import object_segments_within
+from .paths import Polyline
 
-#: Evenly spaced samples of the visible path (the path's own corners are added).
+#: Evenly spaced samples of a visible path that is not a polyline (its corners are added).
 SAMPLES = 16
 
 
@@ -46,10 +47,11 @@ class PathFieldOfView:
         \Gamma(t) = r_d([t, t + T])
 
     An object O is visible at t when :math:`\min_{s \in \Gamma(t)} \operatorname{dist}(s, O)
-    \le \rho`. Γ(t) is the polyline through r_d at ``SAMPLES`` evenly spaced times of the window
-    and at the path's own corner times in it (``corner_times``, exact for polylines), and the
-    minimum is the exact distance of its chords to the object (the segment distances of
-    docs/theory.md §10).
+    \le \rho`. Γ(t) is the polyline through r_d at the window's two ends and at the path's own
+    corner times in it (``corner_times``): the visible path itself for a
+    :class:`~avoidman.sim.paths.Polyline`, straight between its corners; for any other path also
+    at ``SAMPLES`` evenly spaced times of the window. The minimum is the exact distance of its
+    chords to the object (the segment distances of docs/theory.md §10).
 
     Args:
         radius: ρ in metres, >= 0.
@@ -77,12 +79,16 @@ class PathFieldOfView:
         end = min(t + span, float(path.duration)) if span > 0 else t
         if end <= t:
             return _embed(np.atleast_2d(path.position(t)))
-        times = np.linspace(t, end, SAMPLES)
         corners = getattr(path, "corner_times", None)
+        inside = ()
         if corners is not None:
             corners = np.asarray(corners, dtype=float)
             inside = corners[(corners > t) & (corners < end)]
-            if inside.size:
+        if isinstance(path, Polyline):  # straight between its corners: they make Γ(t) exactly
+            times = np.concatenate(([t], inside, [end]))
+        else:
+            times = np.linspace(t, end, SAMPLES)
+            if len(inside):
                 times = np.union1d(times, inside)
         return _embed(np.atleast_2d(path.position(times)))
 
@@ -111,8 +117,7 @@ def _within(obj, points: np.ndarray, radius: float) -> bool:
     the exact distance of each chord to the object (docs/theory.md §10)."""
     if len(points) < 2:
         return bool(_object_distance(obj, points).min() <= radius)
-    chords = object_segment_distance(obj, points[:-1], points[1:])
-    return bool(chords.distance.min() <= radius)
+    return object_segments_within(obj, points[:-1], points[1:], radius)
 
 
 class SensorRegion:
