@@ -30,9 +30,10 @@ _held_lock = threading.Lock()
 _environ_bytes = getattr(os.environ, "_data", None) if os.name == "posix" else None
 _ENGINE_KEY = os.fsencode(ENGINE_VARIABLE)
 
-#: No :func:`use_engine` block and no :func:`hold_compiled` hold in force, on POSIX: then
-#: :func:`compiled` reads only the environment (kept by the two).
-_plain = type(_environ_bytes) is dict
+#: numba installed, and no :func:`use_engine` block and no :func:`hold_compiled` hold in
+#: force, on POSIX: then :func:`compiled` reads only the environment (kept by the two; set
+#: below, once :func:`numba_available` is defined).
+_plain = False
 
 
 def _environment_value() -> str | None:
@@ -93,14 +94,18 @@ def compiled() -> bool:
     The common case, no :func:`use_engine` block and no ``AVOIDMAN_ENGINE``, is answered
     without the calls of :func:`active_engine` (every ``analyze`` of a control loop asks)."""
     if _plain and _ENGINE_KEY not in _environ_bytes:
-        return numba_available()
+        return True
     return active_engine() == "numba"
 
 
 def _update_plain() -> None:
-    """Note whether no :func:`use_engine` block and no hold are in force (on POSIX)."""
+    """Note whether numba is installed and no :func:`use_engine` block and no hold are in
+    force (on POSIX)."""
     global _plain
-    _plain = not _override and not _held and type(_environ_bytes) is dict
+    _plain = not _override and not _held and type(_environ_bytes) is dict and numba_available()
+
+
+_update_plain()
 
 
 def hold_compiled(held: bool) -> None:
