@@ -344,30 +344,21 @@ def analyze(robot: Robot, q, rtol: float = ns.DEFAULT_RTOL, out=None) -> Avoidan
     Warns:
         SingularityWarning: where the EE Jacobian is singular or near-singular.
     """
-    # A control loop's path: only a live robot that passed the checks has a call here.
-    run = _single_runs.get(id(robot))
-    if (
-        run is not None
-        and type(q) is np.ndarray
-        and q.dtype is _FLOAT
-        and q.shape == (robot.n,)
-        and out is None
-        and rtol is _DEFAULT_RTOL
-        and _compiled()
-    ):
-        result, flag = run(robot, q, rtol, _NEAR_SINGULAR_RATIO)
-        if flag:  # (the kernel flags a NaN)
-            _check_flag(robot, q, flag, 4)
-        return result
-    if not (type(robot) is Robot and robot.m < robot.n):
+    run = _single_runs.get(id(robot))  # only a live robot that passed the checks has one
+    if run is None and not (type(robot) is Robot and robot.m < robot.n):
         check_robot(robot).require_redundant()
-    if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and engine.compiled():
+    if type(q) is np.ndarray and q.dtype is _FLOAT and q.shape == (robot.n,) and _compiled():
+        if run is not None and out is None and rtol is _DEFAULT_RTOL:  # a control loop's path
+            result, flag = run(robot, q, rtol, _NEAR_SINGULAR_RATIO)
+            if flag:  # (the kernel flags a NaN)
+                _check_flag(robot, q, flag, 4)
+            return result
         return _compiled_single(robot, q, rtol, out)
     q = robot.check_q(q)
     rtol = ns.check_rtol(rtol)
     if out is not None:
         out = _check_out(out, robot, q)
-    if engine.compiled():
+    if _compiled():
         return _compiled_analysis(robot, q, rtol, out)
     tips, jacobians = robot.kinematics(q)
     stage = ns.first_avoidance_matrices(jacobians, rtol)

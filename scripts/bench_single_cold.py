@@ -25,7 +25,6 @@ Medians of ``--calls`` calls (µs), each on its own configuration. Needs robotic
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 
 import numpy as np
@@ -33,14 +32,9 @@ import numpy as np
 import avoidman as am
 from avoidman import analysis
 from avoidman.bench.baselines import PinocchioLoop, RTBLoop
+from avoidman.bench.core import elapsed
 from avoidman.engine import calls
 from avoidman.engine.kernels import first
-
-
-def _elapsed(function, *args) -> float:
-    start = time.perf_counter()
-    function(*args)
-    return time.perf_counter() - start
 
 
 def main(argv=None) -> None:
@@ -83,14 +77,14 @@ def main(argv=None) -> None:
             evict(k)
             if name == "analyze's checks alone":  # the robot's call swapped for a no-op
                 analysis._single_runs[id(robot)] = nothing
-            cold[name].append(_elapsed(part, q))
-            warm[name].append(_elapsed(part, q))
+            cold[name].append(elapsed(part, q))
+            warm[name].append(elapsed(part, q))
             analysis._single_runs[id(robot)] = run
         am.analyze(robot, before)
         evict(k)
         np.copyto(copies[0], buffers.floats)
         np.copyto(copies[1], buffers.ints)
-        cold["kernel, data warm"].append(_elapsed(parts["kernel"], q))
+        cold["kernel, data warm"].append(elapsed(parts["kernel"], q))
     print(f"{robot.name}, {args.calls} calls, medians (µs):")
     for name, values in cold.items():
         after = f"   warm {np.median(warm[name]) * 1e6:6.1f}" if name in warm else ""

@@ -215,7 +215,7 @@ class DynamicScene(SceneSettings):
         self._points_per_link = template.points_per_link
         self._planar = template.planar
         self._cache: OrderedDict[float, tuple[Scene, tuple[Twist, ...] | None]] = OrderedDict()
-        self._last: Scene | None = None  # the latest world made, reused while its objects are
+        self._last: Scene | None = None  # the latest world made: reused while its objects stay
 
     def with_shells(self, shells: PotentialShells) -> DynamicScene:
         """The same objects and motions with other potential shells (as

@@ -133,13 +133,20 @@ def polygon_segments_within(
         start, end: segment ends, shape ``(S, 2)`` (trusted).
         radius: ρ (trusted, >= 0).
     """
+    result, meet = _separated_and_meet(polygon, start, end)
+    return bool(meet.any() or (result.distance <= radius).any())
+
+
+def _separated_and_meet(
+    polygon: Polygon, start: np.ndarray, end: np.ndarray
+) -> tuple[ClosestPoints, np.ndarray]:
+    """:func:`_separated` and :func:`polygon_segments_meet`, in one compiled kernel where the
+    compiled engine is in force."""
     separated = polygon_separated(*_edges(polygon), start, end)  # compiled, or None
     if separated is None:
-        distance = _separated(polygon, start, end).distance
-        meet = polygon_segments_meet(polygon, start, end)
-    else:
-        distance, meet = separated[0], separated[-1]
-    return bool(meet.any() or (distance <= radius).any())
+        return _separated(polygon, start, end), polygon_segments_meet(polygon, start, end)
+    *fields, meet = separated
+    return ClosestPoints(*fields, np.zeros(len(start), np.intp)), meet
 
 
 def polygon_segment_distance(polygon: Polygon, start: np.ndarray, end: np.ndarray) -> ClosestPoints:
@@ -165,13 +172,7 @@ def polygon_segment_distance(polygon: Polygon, start: np.ndarray, end: np.ndarra
     Returns:
         :class:`ClosestPoints` with 2-D points and normals, ``object_index`` 0.
     """
-    separated = polygon_separated(*_edges(polygon), start, end)  # compiled, or None
-    if separated is None:
-        result = _separated(polygon, start, end)
-        meet = polygon_segments_meet(polygon, start, end)
-    else:
-        *fields, meet = separated
-        result = ClosestPoints(*fields, np.zeros(len(start), np.intp))
+    result, meet = _separated_and_meet(polygon, start, end)
     if not meet.any():
         return result
     deep = _deepest(polygon, start[meet], end[meet])
